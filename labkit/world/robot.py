@@ -13,6 +13,7 @@ Commands are limited the way the real base limits them:
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -58,6 +59,15 @@ class RobotConfig:
                 raise ValueError(f"RobotConfig.{name} must be a finite number > 0, found {value!r}")
 
 
+def _clamp(value: float, limit: float) -> float:
+    """``value`` clipped to ``[-limit, limit]`` (scalar ``np.clip``, 20x cheaper per call).
+
+    >>> _clamp(0.9, 0.7), _clamp(-3.5, 3.14), _clamp(0.25, 1.0)
+    (0.7, -3.14, 0.25)
+    """
+    return min(max(value, -limit), limit)
+
+
 class CommandLimiter:
     """Turns requested twists into applied ones: checks, clips and ramps them.
 
@@ -85,11 +95,11 @@ class CommandLimiter:
         for name, value in (("v", v), ("omega", omega)):
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
                 raise ValueError(f"command {name} must be a number (m/s or rad/s), found {value!r}")
-            if not np.isfinite(value):
+            if not math.isfinite(value):
                 raise ValueError(f"command {name} must be finite, found {value!r}")
         cfg = self.config
-        v_c = float(np.clip(v, -cfg.max_speed, cfg.max_speed))
-        w_c = float(np.clip(omega, -cfg.max_turn_rate, cfg.max_turn_rate))
+        v_c = _clamp(float(v), cfg.max_speed)
+        w_c = _clamp(float(omega), cfg.max_turn_rate)
         if (v_c, w_c) != (float(v), float(omega)):
             self.clipped += 1
             if not self._warned:
@@ -104,12 +114,13 @@ class CommandLimiter:
 
     def applied(self, v: float, omega: float, dt: float) -> tuple[float, float]:
         """Advance the ramp by ``dt`` seconds toward the (checked) command; returns the twist."""
-        v, omega = self.check(v, omega)
+        return self.ramp(*self.check(v, omega), dt)
+
+    def ramp(self, v: float, omega: float, dt: float) -> tuple[float, float]:
+        """:meth:`applied` for a twist already returned by :meth:`check` (not checked again)."""
         cfg = self.config
-        dv = float(np.clip(v - self.speed, -cfg.max_accel * dt, cfg.max_accel * dt))
-        dw = float(
-            np.clip(omega - self.turn_rate, -cfg.max_turn_accel * dt, cfg.max_turn_accel * dt)
-        )
+        dv = _clamp(v - self.speed, cfg.max_accel * dt)
+        dw = _clamp(omega - self.turn_rate, cfg.max_turn_accel * dt)
         self.speed += dv
         self.turn_rate += dw
         return self.speed, self.turn_rate

@@ -16,6 +16,7 @@ from its own random stream, spawned from the ``rng`` the simulator is given: sam
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -24,7 +25,7 @@ import numpy as np
 import pymunk
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.angles import normalize_angle
+from labkit.angles import normalize_angle_scalar
 from labkit.scan import ScanGeometry
 from labkit.world.geometry import polygon_edges
 from labkit.world.log import RunLog
@@ -267,7 +268,7 @@ class Simulator:
     def pose(self) -> FloatArray:
         """True robot pose ``(3,)``: x, y in m, theta in rad wrapped to ``[-pi, pi)``."""
         x, y = self._body.position
-        return np.array([x, y, float(normalize_angle(self._body.angle))])
+        return np.array([x, y, normalize_angle_scalar(self._body.angle)])
 
     def box_polygons(self) -> list[FloatArray]:
         """Current corners ``(4, 2)`` of each movable box, metres."""
@@ -322,9 +323,9 @@ class Simulator:
             self._streams.cmd.append((v_c, w_c))
         h = self.dt / self.substeps
         for _ in range(self.substeps):
-            speed, turn = self._limiter.applied(v_c, w_c, h)
+            speed, turn = self._limiter.ramp(v_c, w_c, h)
             heading = self._body.angle
-            self._control.velocity = (speed * np.cos(heading), speed * np.sin(heading))
+            self._control.velocity = (speed * math.cos(heading), speed * math.sin(heading))
             self._control.angular_velocity = turn
             self.space.step(h)
         self.tick += 1
