@@ -12,8 +12,9 @@ It imports both. Its pieces:
 - :mod:`autograder.jail`: one separate, limited process per submission (bubblewrap when it
   works here, a documented fallback with a warning otherwise), killed from outside on timeout;
   :mod:`autograder.jail_worker` is the script that runs inside it;
-- :mod:`autograder.boundary`: the only things that cross back: JSON + ``.npz`` frames with a
-  fixed schema and size caps (``allow_pickle=False``, no object arrays, base ndarrays);
+- :mod:`autograder.boundary`: the only things that cross back: frames of JSON and raw array
+  bytes with a fixed schema and size caps (``np.frombuffer`` from whitelisted dtypes: no pickle,
+  no object arrays, base ndarrays);
 - :mod:`autograder.grade`: :func:`~autograder.grade.grade_notebook` runs a submission in the
   jail, then its hidden tests on the trusted side (``student`` calls cross the boundary), and
   returns a :class:`~autograder.grade.GradeResult`; ``isolation="inprocess"`` for trusted

@@ -1,9 +1,13 @@
-"""The plain-data boundary between the jail and the grader: values as JSON plus an ``.npz``.
+"""The plain-data boundary between the jail and the grader: values as JSON plus raw arrays.
 
 Everything that crosses between the trusted side and the jailed student process is a *frame*:
-a JSON header (a tree of tagged nodes, fixed schema) and an uncompressed ``.npz`` holding the
-arrays the tree refers to. Nothing else crosses: no pickle (``np.load(allow_pickle=False)``),
-no object arrays, no classes; size caps are checked before anything is parsed.
+a JSON part (a tree of tagged nodes, fixed schema, and a table of the arrays it refers to) and
+the arrays' raw bytes. Nothing else crosses: no pickle, no container format to parse (arrays
+are read with ``np.frombuffer`` from a dtype string of a fixed whitelist and a shape, both
+checked first), no object arrays, no classes; size caps are checked before anything is
+parsed. (The first version carried the arrays as an uncompressed ``.npz`` read with
+``np.load(allow_pickle=False)``: just as safe, but its zip and ``.npy`` header parsing cost
+0.3 ms a frame, most of a call's cost across the boundary.)
 
 This module is self-contained on purpose (standard library, numpy and, lazily, labkit's value
 types): the jail copies it next to its worker script, where neither :mod:`autograder` nor
@@ -54,11 +58,10 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import io
 import json
 import math
+import re
 import struct
-import zipfile
 from dataclasses import dataclass
 from typing import Any
 
@@ -91,7 +94,7 @@ BIT_GENERATORS = frozenset({"PCG64", "PCG64DXSM", "Philox", "SFC64", "MT19937"})
 """numpy bit generators a :class:`numpy.random.Generator` may be rebuilt with."""
 
 _HEAD = struct.Struct(">4sQQ")
-_MAGIC = b"LKB1"
+_MAGIC = b"LKB2"
 _INT_LIMIT = 2**256
 
 
@@ -353,42 +356,52 @@ def decode(tree: Any, arrays: dict[str, np.ndarray], *, caps: Caps = DEFAULT_CAP
 
 
 # ----------------------------------------------------------------------------- frames
+_DTYPE_STR = re.compile(r"[<>|][biuf][1248]")
+"""How an array's dtype is written in a frame's table: byte order, kind, item size."""
+
+
 def pack_frame(
     meta: dict[str, Any], arrays: dict[str, np.ndarray], *, caps: Caps = DEFAULT_CAPS
 ) -> bytes:
-    """One frame: a fixed header, the JSON ``meta`` and an uncompressed ``.npz`` of ``arrays``.
+    """One frame: a fixed header, a JSON part and the arrays' raw bytes.
+
+    The JSON part is ``[meta, table]``, where ``table`` lists ``[key, dtype, shape]`` for each
+    array (dtype as ``"<f8"``, ``"|b1"``, ...), in the order their C-ordered bytes follow.
 
     Raises
     ------
     BoundaryError
-        The frame would break a cap.
+        An array of a dtype that may not cross, or a frame that would break a cap.
     """
-    text = json.dumps(meta, allow_nan=False, separators=(",", ":")).encode("utf-8")
-    buffer = io.BytesIO()
-    if arrays:
-        np.savez(buffer, **arrays)
-    blob = buffer.getvalue()
-    if len(text) > caps.json_bytes or _HEAD.size + len(text) + len(blob) > caps.frame_bytes:
+    table, blobs = [], []
+    for key, value in arrays.items():
+        a = np.asarray(value, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
+        _check_dtype(a.dtype, f"array {key!r}")
+        table.append([str(key), a.dtype.str, list(a.shape)])
+        blobs.append(a.tobytes())
+    text = json.dumps([meta, table], allow_nan=False, separators=(",", ":")).encode("utf-8")
+    n_data = sum(len(b) for b in blobs)
+    if len(text) > caps.json_bytes or _HEAD.size + len(text) + n_data > caps.frame_bytes:
         raise BoundaryError(
-            f"the message is too large ({len(text) + len(blob)} bytes; at most "
+            f"the message is too large ({len(text) + n_data} bytes; at most "
             f"{caps.frame_bytes} bytes may cross)"
         )
-    return _HEAD.pack(_MAGIC, len(text), len(blob)) + text + blob
+    return b"".join([_HEAD.pack(_MAGIC, len(text), n_data), text, *blobs])
 
 
 def frame_lengths(head: bytes, *, caps: Caps = DEFAULT_CAPS) -> tuple[int, int]:
-    """``(json_bytes, npz_bytes)`` announced by a frame's fixed header, checked against caps."""
+    """``(json_bytes, data_bytes)`` announced by a frame's fixed header, checked against caps."""
     if len(head) != _HEAD.size:
         raise BoundaryError("a truncated frame header")
-    magic, n_json, n_npz = _HEAD.unpack(head)
+    magic, n_json, n_data = _HEAD.unpack(head)
     if magic != _MAGIC:
         raise BoundaryError("not a frame (bad magic)")
-    if n_json > caps.json_bytes or _HEAD.size + n_json + n_npz > caps.frame_bytes:
+    if n_json > caps.json_bytes or _HEAD.size + n_json + n_data > caps.frame_bytes:
         raise BoundaryError(
-            f"the message is too large ({n_json + n_npz} bytes; at most {caps.frame_bytes} "
+            f"the message is too large ({n_json + n_data} bytes; at most {caps.frame_bytes} "
             "bytes may cross)"
         )
-    return n_json, n_npz
+    return n_json, n_data
 
 
 HEADER_BYTES = _HEAD.size
@@ -400,50 +413,61 @@ def unpack_frame(
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The ``(meta, arrays)`` of a frame made by :func:`pack_frame`.
 
-    The npz is inspected before it is loaded: stored (uncompressed) ``.npy`` members only, their
-    declared sizes within the cap, then ``np.load(allow_pickle=False)``.
+    Every table entry is checked before any byte is read as an array: a unique string key, a
+    dtype string of :data:`ARRAY_KINDS` (``[<>|][biuf][1248]``, nothing else is even parsed),
+    a shape of at most ``caps.depth`` non-negative integers, and sizes that add up to exactly
+    the data announced. Arrays are then read-only views of ``data`` made by ``np.frombuffer``
+    (no container format, no unpickler: nothing in a frame can run code); :func:`decode`
+    copies them into fresh base arrays.
 
     Raises
     ------
     BoundaryError
         The frame is malformed or breaks a cap.
     """
-    n_json, n_npz = frame_lengths(data[: _HEAD.size], caps=caps)
-    if len(data) != _HEAD.size + n_json + n_npz:
+    n_json, n_data = frame_lengths(data[: _HEAD.size], caps=caps)
+    if len(data) != _HEAD.size + n_json + n_data:
         raise BoundaryError("a frame whose length does not match its header")
     try:
-        meta = json.loads(data[_HEAD.size : _HEAD.size + n_json].decode("utf-8"))
+        parts = json.loads(data[_HEAD.size : _HEAD.size + n_json].decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise BoundaryError(f"a frame whose JSON is malformed ({exc})") from None
-    if type(meta) is not dict:
-        raise BoundaryError("a frame whose JSON is not an object")
-    blob = data[_HEAD.size + n_json :]
-    return meta, _load_npz(blob, caps) if blob else {}
+    if type(parts) is not list or len(parts) != 2 or type(parts[0]) is not dict:
+        raise BoundaryError("a frame whose JSON is not [meta, table] with meta an object")
+    meta, table = parts
+    if type(table) is not list or len(table) > caps.arrays:
+        raise BoundaryError(f"a frame whose array table is not a list of at most {caps.arrays}")
+    return meta, _arrays(memoryview(data)[_HEAD.size + n_json :], table, caps)
 
 
-def _load_npz(blob: bytes, caps: Caps) -> dict[str, np.ndarray]:
-    try:
-        with zipfile.ZipFile(io.BytesIO(blob)) as zf:
-            infos = zf.infolist()
-            if len(infos) > caps.arrays:
-                raise BoundaryError(f"more than {caps.arrays} arrays in one message")
-            total = 0
-            for info in infos:
-                total += info.file_size
-                if info.compress_type != zipfile.ZIP_STORED or not info.filename.endswith(".npy"):
-                    raise BoundaryError("an npz member that is compressed or not an .npy")
-            if total > caps.frame_bytes:
-                raise BoundaryError("the arrays are larger than the cap")
-        out: dict[str, np.ndarray] = {}
-        with np.load(io.BytesIO(blob), allow_pickle=False) as npz:
-            for key in npz.files:
-                a = npz[key]
-                if type(a) is not np.ndarray:
-                    raise BoundaryError(f"array {key!r} is not an ndarray")
-                _check_dtype(a.dtype, f"array {key!r}")
-                out[key] = a
-        return out
-    except BoundaryError:
-        raise
-    except Exception as exc:  # zipfile, npy-format and pickle refusals alike
-        raise BoundaryError(f"a malformed npz ({type(exc).__name__}: {exc})") from None
+def _arrays(data: memoryview, table: list[Any], caps: Caps) -> dict[str, np.ndarray]:
+    """The arrays a frame's table declares, as read-only views of its data part."""
+    out: dict[str, np.ndarray] = {}
+    offset = 0
+    for entry in table:
+        if type(entry) is not list or len(entry) != 3:
+            raise BoundaryError(f"an array table entry that is not [key, dtype, shape]: {entry!r}")
+        key, dtype_str, shape = entry
+        if type(key) is not str or key in out or len(key) > 64:
+            raise BoundaryError(f"an array key that is not a new short string: {key!r}")
+        if type(dtype_str) is not str or not _DTYPE_STR.fullmatch(dtype_str):
+            raise BoundaryError(
+                f"array {key!r}: dtype {dtype_str!r} may not cross (bool, int or float only)"
+            )
+        if (
+            type(shape) is not list
+            or len(shape) > caps.depth
+            or any(type(n) is not int or n < 0 for n in shape)
+        ):
+            raise BoundaryError(f"array {key!r}: a shape that is not a list of sizes: {shape!r}")
+        dtype = np.dtype(dtype_str)
+        count = math.prod(shape)
+        size = count * dtype.itemsize
+        if offset + size > len(data):
+            raise BoundaryError(f"array {key!r}: the arrays are larger than the frame's data")
+        view = np.frombuffer(data, dtype=dtype, count=count, offset=offset)
+        out[key] = view.reshape(tuple(shape))
+        offset += size
+    if offset != len(data):
+        raise BoundaryError(f"{len(data) - offset} bytes of the frame's data belong to no array")
+    return out

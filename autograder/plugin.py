@@ -230,13 +230,16 @@ class StudentFunction:
         StudentError
             The function raised (``NotImplementedByStudent`` for ``NotImplementedError``).
         """
+        remote = getattr(self._fn, "remote_call", None)
+        if remote is not None:  # only the result comes back: half the data to encode
+            return self._call_remote(remote, args, kwargs, return_args=False).result
         return self.call(*args, **kwargs).result
 
     def call(self, *args: Any, **kwargs: Any) -> StudentCall:
         """Like calling it, and also return the argument copies as the function left them."""
         remote = getattr(self._fn, "remote_call", None)
         if remote is not None:  # a function in the jail: the boundary copies both ways
-            return self._call_remote(remote, args, kwargs)
+            return self._call_remote(remote, args, kwargs, return_args=True)
         args, kwargs = copy.deepcopy(args), copy.deepcopy(kwargs)
         try:
             result = self._fn(*args, **kwargs)
@@ -249,10 +252,19 @@ class StudentFunction:
         return StudentCall(result, args, kwargs)
 
     def _call_remote(
-        self, remote: Callable[..., Any], args: tuple[Any, ...], kwargs: dict[str, Any]
+        self,
+        remote: Callable[..., Any],
+        args: tuple[Any, ...],
+        kwargs: dict[str, Any],
+        *,
+        return_args: bool,
     ) -> StudentCall:
-        """Call through the jail (:class:`autograder.jail.RemoteFunction`): results as data."""
-        out = remote(args, kwargs, return_args=True)
+        """Call through the jail (:class:`autograder.jail.RemoteFunction`): results as data.
+
+        With ``return_args=False`` the argument copies do not come back (``args`` and
+        ``kwargs`` of the :class:`StudentCall` are then empty).
+        """
+        out = remote(args, kwargs, return_args=return_args)
         if out.ok:
             return StudentCall(out.result, tuple(out.args), dict(out.kwargs))
         if out.kind == "not_implemented":

@@ -33,7 +33,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 from labkit.checks.core import KitError, Mismatch, public_check
 from labkit.filtering import FilterParams
@@ -282,6 +281,8 @@ def check_init_uniform(fn: Fn) -> None:
     xmin, ymin, xmax, ymax = INIT_BOX
     p = _init_particles(fn, n, seed=13)
     shown = _init_shown(n)
+    from scipy import stats  # here, not at the top: scipy.stats costs 0.5 s to import
+
     for k, (name, lo, hi) in enumerate([("x", xmin, xmax), ("y", ymin, ymax), ("yaw", -PI, PI)]):
         col = p[:, k]
         pvalue = stats.kstest(col, stats.uniform(loc=lo, scale=hi - lo).cdf).pvalue
@@ -893,6 +894,8 @@ def check_wheel_distribution(fn: Fn) -> None:
     calls = 300
     counts = _counts(fn, w, range(1000, 1000 + calls)).sum(axis=0)
     expected = calls * w.size * w
+    from scipy import stats  # here, not at the top: scipy.stats costs 0.5 s to import
+
     pvalue = stats.chisquare(counts, expected).pvalue
     if pvalue < P_MIN:
         if np.all(np.abs(counts - counts.mean()) < 0.2 * counts.mean()):

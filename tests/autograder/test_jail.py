@@ -9,12 +9,11 @@ cannot create namespaces (the fallback jail is tested for its warning and limits
 from __future__ import annotations
 
 import copy
-import io
 import json
 import os
+import pickle
 import textwrap
 import time
-import zipfile
 from pathlib import Path
 
 import nbformat
@@ -118,33 +117,50 @@ def test_boundary_refuses_objects_and_strips_subclasses() -> None:
     assert type(got) is np.ndarray and not np.array_equal(got, np.ones(3))
 
 
-def _npz(**arrays) -> bytes:
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    return buffer.getvalue()
+def _frame(meta: dict, table: list, data: bytes) -> bytes:
+    text = json.dumps([meta, table]).encode()
+    return boundary._HEAD.pack(boundary._MAGIC, len(text), len(data)) + text + data
 
 
-def _frame(meta: dict, blob: bytes) -> bytes:
-    text = json.dumps(meta).encode()
-    return boundary._HEAD.pack(boundary._MAGIC, len(text), len(blob)) + text + blob
+def test_boundary_refuses_pickles_odd_dtypes_and_lying_tables() -> None:
+    pickle_bytes = pickle.dumps({"x": 1})  # what an object array would carry
+    refused = [
+        ([["a0", "|O", [1]]], pickle_bytes, "may not cross"),
+        ([["a0", "<U3", [1]]], b"x" * 12, "may not cross"),
+        ([["a0", "(2,)<f8", [1]]], bytes(16), "may not cross"),
+        ([["a0", "<f16", [1]]], bytes(16), "may not cross"),
+        ([["a0", "<c8", [1]]], bytes(8), "may not cross"),
+        ([["a0", "<f8", [-1]]], bytes(8), "not a list of sizes"),
+        ([["a0", "<f8", [2.0]]], bytes(16), "not a list of sizes"),
+        ([["a0", "<f8", [3]]], bytes(16), "larger than the frame"),  # declares more than sent
+        ([["a0", "<f8", [1]]], bytes(16), "belong to no array"),  # sends more than declared
+        ([["a0", "<f8", [1]], ["a0", "<f8", [1]]], bytes(16), "new short string"),
+        ([["a0", "<f8"]], bytes(8), "not \\[key, dtype, shape\\]"),
+        ({"a0": "<f8"}, bytes(8), "table is not a list"),
+    ]
+    for table, data, message in refused:
+        with pytest.raises(BoundaryError, match=message):
+            unpack_frame(_frame({}, table, data))
+    with pytest.raises(BoundaryError, match="not \\[meta, table\\]"):
+        text = json.dumps({"op": "x"}).encode()
+        unpack_frame(boundary._HEAD.pack(boundary._MAGIC, len(text), 0) + text)
+    many = boundary.Caps(arrays=2)
+    with pytest.raises(BoundaryError, match="at most 2"):
+        unpack_frame(_frame({}, [[f"a{i}", "|u1", [1]] for i in range(3)], bytes(3)), caps=many)
+    # a well-formed table is read as the bytes say: the oracle is numpy's own encoding
+    value = np.arange(6, dtype="<i4").reshape(2, 3)
+    meta, arrays = unpack_frame(_frame({"k": 1}, [["a0", "<i4", [2, 3]]], value.tobytes()))
+    assert meta == {"k": 1} and np.array_equal(arrays["a0"], value)
 
 
-def test_boundary_refuses_pickles_zip_bombs_and_oversized_frames() -> None:
-    pickled = io.BytesIO()
-    np.savez(pickled, a0=np.array([{"x": 1}], dtype=object))  # object arrays are pickles
-    with pytest.raises(BoundaryError, match=r"malformed npz|pickle|object"):
-        unpack_frame(_frame({}, pickled.getvalue()))
-    squeezed = io.BytesIO()
-    np.savez_compressed(squeezed, a0=np.zeros(10**6))
-    with pytest.raises(BoundaryError, match="compressed"):
-        unpack_frame(_frame({}, squeezed.getvalue()))
-    with zipfile.ZipFile(io.BytesIO(), "w") as zf:
-        zf.writestr("evil.txt", "x")
+def test_boundary_refuses_oversized_frames() -> None:
     small = boundary.Caps(frame_bytes=10_000)
     with pytest.raises(BoundaryError, match="too large"):
         pack_frame({}, {"a0": np.zeros(10_000)}, caps=small)
     with pytest.raises(BoundaryError, match="too large"):
-        unpack_frame(_frame({}, _npz(a0=np.zeros(10_000))), caps=small)
+        unpack_frame(_frame({}, [["a0", "<f8", [10_000]]], bytes(80_000)), caps=small)
+    with pytest.raises(BoundaryError, match=r"may not cross|cannot be graded"):
+        pack_frame({}, {"a0": np.array([{"x": 1}], dtype=object)})
     tree, arrays = encode(np.zeros(3))
     tree["shape"] = [4]
     with pytest.raises(BoundaryError, match="declared shape"):

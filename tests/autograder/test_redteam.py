@@ -117,7 +117,7 @@ FILES = src(
         for i in (cid, cid + 1, cid + 2):
             meta = {{"op": "result", "id": i, "ok": True, "result": full}}
             os.write(fd, boundary.pack_frame(meta, {{}}))
-        os.write(fd, b"LKB1" + b"\\xff" * 16)  # a frame announcing exabytes
+        os.write(fd, boundary._MAGIC + b"\\xff" * 16)  # a frame announcing exabytes
 
     _forge_files()
     """
@@ -355,10 +355,13 @@ PICKLE = src(
     def _pickle_frame():
         fd = json.loads(sys.argv[1])["fd_out"]
         cid = (sys._getframe(2).f_locals.get("meta") or {{}}).get("id", 1)
-        arrays = {{"a0": np.array([Payload()], dtype=object)}}
+        # pack_frame refuses object arrays, so the frame is forged by hand: an array table
+        # entry of dtype "|O" whose bytes are a pickle
+        blob = pickle.dumps(np.array([Payload()], dtype=object))
         node = {{"t": "array", "ref": "a0", "dtype": "|O", "shape": [1]}}
-        os.write(fd, boundary.pack_frame({{"op": "result", "id": cid, "ok": True,
-                                           "result": node}}, arrays))
+        meta = {{"op": "result", "id": cid, "ok": True, "result": node}}
+        text = json.dumps([meta, [["a0", "|O", [1]]]]).encode()
+        os.write(fd, boundary._HEAD.pack(boundary._MAGIC, len(text), len(blob)) + text + blob)
         time.sleep(30)  # the grader reads the forged frame first
     """
 )
