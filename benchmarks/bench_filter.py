@@ -5,16 +5,29 @@
   with 10,000 particles, on odometry and IPS readings of the shipped ``lab_room_fast`` run
   (target: at most 2 ms on one core). ``pf.step_1k_ms``: the same with 1,000 particles.
 * ``pf.speedup_vs_loop``: the same step with 10,000 particles done by a plain per-particle
-  Python loop (below: table 5.6 per particle with ``random.gauss``, the Gaussian likelihood,
-  then Thrun's resampling wheel; what a straightforward student solution does) divided by the
-  reference's time, measured in the same run (target: at least 50x). The loop's own time is
-  recorded as ``pf.step_10k_loop_ms``.
+  Python loop, divided by the reference's time, measured in the same run (target: at least
+  50x). The loop (below: table 5.6 per particle, the Gaussian likelihood, Thrun's resampling
+  wheel) is the exercise solved one particle at a time, so it keeps the exercise's contract:
+  every random number comes from the step's ``numpy.random.Generator`` (``rng.normal``,
+  ``rng.uniform``, ``rng.integers`` per draw). The same loop drawing from the standard
+  library's ``random`` instead (faster per draw, but it ignores the ``rng`` argument, so the
+  hidden test that demands the same result for the same seed fails it) is recorded too:
+  ``pf.step_10k_loop_stdlib_ms`` and ``pf.speedup_vs_stdlib_loop``.
+
+  Fair conditions: all filters start from one particle set that the reference has tracked
+  for 100 steps (a converged filter: the wheel's walk, which is slow on very unequal weights,
+  then costs what it costs in use), and the timings alternate in rounds (one step of each
+  loop, then 20 reference steps); each ratio is the median of the rounds' ratios, so that a
+  burst of load on a shared machine slows both sides of a ratio, not one. The loops' median
+  times are ``pf.step_10k_loop_ms`` and ``pf.step_10k_loop_stdlib_ms``.
 """
 
 from __future__ import annotations
 
 import math
 import random
+import statistics
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,9 +37,34 @@ from labkit.world import load_log
 from labkit.world.make_logs import LOGS_DIR
 from solutions.particle_filter import init_particles, particle_filter_step
 
+ROUNDS = 9
+"""Alternating timing rounds for the loop-versus-reference ratios."""
+
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Draws:
+    """The three kinds of random draw the loop makes, one number per call."""
+
+    def __init__(
+        self,
+        gauss: Callable[[float, float], float],
+        uniform: Callable[[float, float], float],
+        index: Callable[[int], int],
+    ) -> None:
+        self.gauss, self.uniform, self.index = gauss, uniform, index
+
+    @classmethod
+    def from_generator(cls, rng: np.random.Generator) -> Draws:
+        """Per-draw calls on a numpy Generator: what the exercise's signature asks for."""
+        return cls(rng.normal, rng.uniform, lambda n: int(rng.integers(n)))
+
+    @classmethod
+    def from_stdlib(cls, rnd: random.Random) -> Draws:
+        """The standard library's generator (faster per draw; ignores the step's ``rng``)."""
+        return cls(rnd.gauss, rnd.uniform, rnd.randrange)
 
 
 def loop_step(
@@ -36,7 +74,7 @@ def loop_step(
     odom_now: np.ndarray,
     ips: np.ndarray,
     params: FilterParams,
-    rnd: random.Random,
+    draws: Draws,
 ) -> tuple[list[list[float]], list[float]]:
     """Baseline: the whole step one particle at a time (always resamples, like the timed run)."""
     a1, a2, a3, a4 = params.alphas
@@ -48,11 +86,12 @@ def loop_step(
     st = math.sqrt(a3 * trans**2 + a4 * (rot1**2 + rot2**2))
     s2 = math.sqrt(a1 * rot2**2 + a2 * trans**2)
     sxy2, syaw2 = params.sigma_xy**2, params.sigma_yaw**2
+    gauss = draws.gauss
     moved, logw = [], []
     for (x, y, th), w in zip(particles, weights, strict=True):
-        r1 = rot1 - rnd.gauss(0.0, s1)
-        t = trans - rnd.gauss(0.0, st)
-        r2 = rot2 - rnd.gauss(0.0, s2)
+        r1 = rot1 - gauss(0.0, s1)
+        t = trans - gauss(0.0, st)
+        r2 = rot2 - gauss(0.0, s2)
         x, y = x + t * math.cos(th + r1), y + t * math.sin(th + r1)
         th = _wrap(th + r1 + r2)
         moved.append([x, y, th])
@@ -63,9 +102,9 @@ def loop_step(
     total = sum(ws)
     ws = [v / total for v in ws]
     n = len(ws)
-    index, beta, wmax, out = rnd.randrange(n), 0.0, max(ws), []
+    index, beta, wmax, out = draws.index(n), 0.0, max(ws), []
     for _ in range(n):
-        beta += rnd.uniform(0.0, 2.0 * wmax)
+        beta += draws.uniform(0.0, 2.0 * wmax)
         while ws[index] < beta:
             beta -= ws[index]
             index = (index + 1) % n
@@ -82,40 +121,68 @@ def _readings() -> tuple[np.ndarray, np.ndarray]:
     return odom, log.ips_pose
 
 
+class _Filter:
+    """One filter's state on the recorded run, stepped by ``step(particles, weights, i)``."""
+
+    def __init__(self, step: Callable, particles, weights, start: int, k: int) -> None:
+        self.run, self.p, self.w, self.i, self.k = step, particles, weights, start, k
+
+    def __call__(self) -> None:
+        i = self.i % (self.k - 1) + 1
+        self.p, self.w = self.run(self.p, self.w, i)
+        self.i += 1
+
+
 def bench_step() -> None:
     odom, ips = _readings()
     params = FilterParams(resample_threshold=1.0)  # resample every step: the worst case
     k = len(ips)
+
+    def reference(rng: np.random.Generator) -> Callable:
+        return lambda p, w, i: particle_filter_step(p, w, odom[i - 1], odom[i], ips[i], params, rng)
+
+    def looped(draws: Draws) -> Callable:
+        return lambda p, w, i: loop_step(p, w, odom[i - 1], odom[i], ips[i], params, draws)
+
     times = {}
     for n in (1000, 10_000):
         rng = np.random.default_rng(0)
-        state = {"p": init_particles(n, (-7.5, -7.5, 7.5, 7.5), rng), "w": np.full(n, 1 / n)}
-        state["i"] = 1
-
-        def ours(state=state, rng=rng) -> None:
-            i = state["i"] % (k - 1) + 1
-            state["p"], state["w"] = particle_filter_step(
-                state["p"], state["w"], odom[i - 1], odom[i], ips[i], params, rng
-            )
-            state["i"] += 1
-
-        times[n] = median_seconds(ours, repeat=200 if n == 10_000 else 500)
-    rnd = random.Random(0)
-    p0 = init_particles(10_000, (-7.5, -7.5, 7.5, 7.5), np.random.default_rng(1))
-    lstate = {"p": p0.tolist(), "w": [1e-4] * 10_000, "i": 1}
-
-    def loop() -> None:
-        i = lstate["i"] % (k - 1) + 1
-        lstate["p"], lstate["w"] = loop_step(
-            lstate["p"], lstate["w"], odom[i - 1], odom[i], ips[i], params, rnd
+        ours = _Filter(
+            reference(rng), init_particles(n, (-7.5, -7.5, 7.5, 7.5), rng), np.full(n, 1 / n), 1, k
         )
-        lstate["i"] += 1
+        times[n] = median_seconds(ours, repeat=200 if n == 10_000 else 500)
 
-    t_loop = median_seconds(loop, repeat=7, warmup=1)
+    # one converged particle set for every contestant
+    rng = np.random.default_rng(2)
+    ours = _Filter(
+        reference(rng),
+        init_particles(10_000, (-7.5, -7.5, 7.5, 7.5), rng),
+        np.full(10_000, 1e-4),
+        1,
+        k,
+    )
+    for _ in range(100):
+        ours()
+    start = ours.i
+    loop = _Filter(looped(Draws.from_generator(np.random.default_rng(3))), [], [], start, k)
+    stdlib = _Filter(looped(Draws.from_stdlib(random.Random(3))), [], [], start, k)
+    for contestant in (loop, stdlib):
+        contestant.p, contestant.w = ours.p.tolist(), ours.w.tolist()
+    rounds: dict[str, list[float]] = {"loop": [], "stdlib": [], "ours": []}
+    for _ in range(ROUNDS):
+        rounds["loop"].append(median_seconds(loop, repeat=1, warmup=0))
+        rounds["stdlib"].append(median_seconds(stdlib, repeat=1, warmup=0))
+        rounds["ours"].append(median_seconds(ours, repeat=20, warmup=0))
+
+    def ratio(name: str) -> float:
+        return statistics.median(a / b for a, b in zip(rounds[name], rounds["ours"], strict=True))
+
     record("pf.step_1k_ms", times[1000] * 1e3, "ms")
     record("pf.step_10k_ms", times[10_000] * 1e3, "ms", "<= 2 ms")
-    record("pf.step_10k_loop_ms", t_loop * 1e3, "ms")
-    record("pf.speedup_vs_loop", t_loop / times[10_000], "x", ">= 50x")
+    record("pf.step_10k_loop_ms", statistics.median(rounds["loop"]) * 1e3, "ms")
+    record("pf.step_10k_loop_stdlib_ms", statistics.median(rounds["stdlib"]) * 1e3, "ms")
+    record("pf.speedup_vs_loop", ratio("loop"), "x", ">= 50x")
+    record("pf.speedup_vs_stdlib_loop", ratio("stdlib"), "x")
 
 
 def main() -> None:

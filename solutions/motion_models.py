@@ -55,18 +55,38 @@ _TWO_PI: Final[float] = 2.0 * math.pi
 
 
 def _wrap(angle: ArrayLike) -> FloatArray:
-    """Wrap angles to ``[-pi, pi)``; values already in range are returned bit-for-bit."""
+    """Wrap angles to ``[-pi, pi)``; values already in range are returned bit-for-bit.
+
+    ``a - 2 pi floor((a + pi) / 2 pi)`` (``np.floor``: 6x faster than ``np.mod``), then a
+    correction by ``-+2 pi`` for rounding, which can land a result on ``pi`` or just below
+    ``-pi``, computed from the two masks as a number ``+1, 0, -1`` rather than with
+    ``np.where`` (which costs as much as ten additions here). An angle in range has
+    ``floor(...) = 0`` and comes back as ``a - 0.0``, unchanged, ``-0.0`` included (or, when
+    ``a + pi`` rounds up to ``2 pi``, as ``a - 2 pi`` plus ``2 pi``, exactly ``a`` again).
+    """
     a = np.asarray(angle, dtype=np.float64)
-    wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)  # floor: 6x faster than np.mod
-    wrapped = np.where(wrapped >= np.pi, wrapped - _TWO_PI, wrapped)  # rounding can reach pi
-    wrapped = np.where(wrapped < -np.pi, wrapped + _TWO_PI, wrapped)  # ... or just below -pi
-    return np.where((a >= -np.pi) & (a < np.pi), a, wrapped)
+    wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)
+    correction = np.subtract(wrapped >= np.pi, wrapped < -np.pi, dtype=np.float64)
+    return wrapped - _TWO_PI * correction
+
+
+def _wrap_float(a: float) -> float:
+    """:func:`_wrap` of one Python float, with :mod:`math` (numpy costs ~1 us per operation on
+    a scalar; this is called twice per motion step)."""
+    wrapped = a - _TWO_PI * math.floor((a + math.pi) / _TWO_PI)
+    if wrapped >= math.pi:
+        wrapped -= _TWO_PI
+    if wrapped < -math.pi:
+        wrapped += _TWO_PI
+    return wrapped
 
 
 def _poses(poses: ArrayLike, fn: str, name: str = "poses") -> FloatArray:
-    """Validated float64 copy of poses of shape (3,) or (N, 3), N >= 1, all finite."""
+    """Validated float64 poses of shape (3,) or (N, 3), N >= 1, all finite.
+
+    Not a copy when ``poses`` is already a float64 array: the callers never modify it."""
     try:
-        p = np.array(poses, dtype=np.float64)
+        p = np.asarray(poses, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(
             f"{fn}: {name} must be an array of floats, found {poses!r} ({exc})"
@@ -75,7 +95,7 @@ def _poses(poses: ArrayLike, fn: str, name: str = "poses") -> FloatArray:
         raise ValueError(f"{fn}: {name} must have shape (3,) or (N, 3), found {p.shape}")
     if p.shape[0] == 0 and p.ndim == 2:
         raise ValueError(f"{fn}: {name} is an empty particle set (shape {p.shape}); need N >= 1")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise ValueError(f"{fn}: {name} must be finite, found non-finite values in {name}")
     return p
 
@@ -90,7 +110,7 @@ def _odom_pose(pose: ArrayLike, fn: str, name: str) -> FloatArray:
         ) from None
     if p.shape != (3,):
         raise ValueError(f"{fn}: {name} must be one pose of shape (3,), found shape {p.shape}")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise ValueError(f"{fn}: {name} must be finite, found {p.tolist()}")
     return p
 
@@ -102,7 +122,7 @@ def _alphas(alphas: ArrayLike, n: int, fn: str) -> FloatArray:
         raise ValueError(
             f"{fn}: alphas must be {n} numbers >= 0, found {alphas!r} ({exc})"
         ) from None
-    if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a < 0):
+    if a.shape != (n,) or not all(math.isfinite(v) and v >= 0 for v in a.tolist()):
         raise ValueError(f"{fn}: alphas must be {n} finite numbers >= 0, found {alphas!r}")
     return a
 
@@ -270,13 +290,43 @@ def sample_motion_velocity(
     return out.reshape(p.shape)
 
 
+_FLOAT32_TRIG_MIN_SD: Final[float] = 1e-3
+"""Heading noise (rad, standard deviation) from which :func:`_cos_sin` works in float32."""
+
+
+def _cos_sin(
+    heading: FloatArray, noise_sd: float
+) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
+    """``cos`` and ``sin`` of noisy headings (rad, shape (N,)), float32 when the noise allows.
+
+    Why: numpy computes float64 ``np.cos`` and ``np.sin`` one value at a time with the C
+    library (10-16 ns a value on the course machine: a quarter of a whole filter step with
+    10,000 particles) but float32 ones with SIMD, 10x faster. The price: the heading, first
+    reduced to ``[-pi, pi]`` in float64 (so that unwrapped input headings cost no precision),
+    is rounded to float32 (by at most 1.2e-7 rad) and float32 ``cos``/``sin`` are good to
+    about 1e-7, so a particle's position moves by at most ``2e-7 |trans_hat|`` (0.2 um per
+    metre driven). When the heading noise has a standard deviation ``noise_sd`` of at least
+    :data:`_FLOAT32_TRIG_MIN_SD` (1e-3 rad: any real motion with AMCL's alphas), that is under
+    0.02 % of the spread the noise itself gives the positions across the heading,
+    ``|trans| noise_sd``: no statistic of the samples can see it. Below it (noiseless or nearly
+    noiseless motion, which must be exact to rounding) float64. The float32 results are upcast
+    by the caller's float64 arithmetic.
+    """
+    if noise_sd >= _FLOAT32_TRIG_MIN_SD:
+        reduced = heading - _TWO_PI * np.rint(heading / _TWO_PI)  # nearest multiple of 2 pi
+        h32 = reduced.astype(np.float32)
+        return np.cos(h32), np.sin(h32)
+    return np.cos(heading), np.sin(heading)
+
+
 def _odometry_deltas(odom_prev: FloatArray, odom_now: FloatArray) -> tuple[float, float, float]:
     """``(rot1, trans, rot2)`` of the odometry displacement; ``trans < 0`` when reversing."""
-    dx, dy = odom_now[0] - odom_prev[0], odom_now[1] - odom_prev[1]
-    c, s = math.cos(odom_prev[2]), math.sin(odom_prev[2])
+    (x0, y0, th0), (x1, y1, th1) = odom_prev.tolist(), odom_now.tolist()  # Python floats
+    dx, dy = x1 - x0, y1 - y0
+    c, s = math.cos(th0), math.sin(th0)
     bx = c * dx + s * dy  # displacement in odom_prev's body frame: ahead
     by = -s * dx + c * dy  # and to the left
-    dtheta = float(_wrap(odom_now[2] - odom_prev[2]))
+    dtheta = _wrap_float(th1 - th0)
     length = math.hypot(bx, by)
     if length < MIN_TRANSLATION:  # pure rotation: the bearing of a tiny step is meaningless
         return 0.0, bx, dtheta
@@ -286,7 +336,7 @@ def _odometry_deltas(odom_prev: FloatArray, odom_now: FloatArray) -> tuple[float
     else:
         rot1 = math.atan2(by, bx)
         trans = length
-    return rot1, trans, float(_wrap(dtheta - rot1))
+    return rot1, trans, _wrap_float(dtheta - rot1)
 
 
 def sample_motion_odometry(
@@ -342,6 +392,12 @@ def sample_motion_odometry(
     its own frame (to rounding; within 1e-6 m for a translation shorter than
     :data:`MIN_TRANSLATION`).
 
+    Speed (this is the inner loop of the particle filter): everything is vectorised over the
+    particles, and when the heading noise ``sqrt(alpha1 rot1^2 + alpha2 trans^2)`` is at least
+    1e-3 rad, ``cos`` and ``sin`` of the noisy headings are taken in float32 (10x faster than
+    float64 here), which moves each position by at most ``2e-7 |trans_hat|``, under 0.02 % of
+    the noise's own spread (:func:`_cos_sin`); noiseless motion stays exact in float64.
+
     Parameters
     ----------
     poses : array_like of float, shape (N, 3) (or (3,) for one particle)
@@ -352,7 +408,8 @@ def sample_motion_odometry(
     alphas : array_like of float, shape (4,)
         ``alpha1..alpha4``, dimensionless, ``>= 0``.
     rng : numpy.random.Generator
-        Source of noise: draws one ``(N, 3)`` array of standard normals.
+        Source of noise: one call ``rng.standard_normal((3, N))``, float64 (row 0 for
+        ``rot1``, row 1 for ``trans``, row 2 for ``rot2``).
 
     Returns
     -------
@@ -382,18 +439,21 @@ def sample_motion_odometry(
     p = _poses(poses, fn)
     prev = _odom_pose(odom_prev, fn, "odom_prev")
     now = _odom_pose(odom_now, fn, "odom_now")
-    a1, a2, a3, a4 = _alphas(alphas, 4, fn)
+    a1, a2, a3, a4 = _alphas(alphas, 4, fn).tolist()  # Python floats: scalar maths is cheaper
     rot1, trans, rot2 = _odometry_deltas(prev, now)
     r1, t2, r2 = rot1 * rot1, trans * trans, rot2 * rot2
-    std = np.sqrt([a1 * r1 + a2 * t2, a3 * t2 + a4 * (r1 + r2), a1 * r2 + a2 * t2])
+    sd_rot1 = math.sqrt(a1 * r1 + a2 * t2)  # the standard deviations of the three noises
+    sd_trans = math.sqrt(a3 * t2 + a4 * (r1 + r2))
+    sd_rot2 = math.sqrt(a1 * r2 + a2 * t2)
     rows = p.reshape(-1, 3)
     z = rng.standard_normal((3, rows.shape[0]))  # rows of noise: contiguous, fast to scale
-    rot1_hat = rot1 - std[0] * z[0]
-    trans_hat = trans - std[1] * z[1]
-    rot2_hat = rot2 - std[2] * z[2]
-    heading = rows[:, 2] + rot1_hat
+    rot1_hat = rot1 - sd_rot1 * z[0]
+    trans_hat = trans - sd_trans * z[1]
+    rot2_hat = rot2 - sd_rot2 * z[2]
+    heading = rows[:, 2] + rot1_hat  # the direction of the translation
+    cos_h, sin_h = _cos_sin(heading, sd_rot1)
     out = np.empty_like(rows)
-    out[:, 0] = rows[:, 0] + trans_hat * np.cos(heading)
-    out[:, 1] = rows[:, 1] + trans_hat * np.sin(heading)
+    out[:, 0] = rows[:, 0] + trans_hat * cos_h
+    out[:, 1] = rows[:, 1] + trans_hat * sin_h
     out[:, 2] = _wrap(heading + rot2_hat)
     return out.reshape(p.shape)

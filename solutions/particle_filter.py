@@ -79,12 +79,19 @@ _LOG_2PI: Final[float] = math.log(_TWO_PI)
 
 
 def _wrap(angle: ArrayLike) -> FloatArray:
-    """Wrap angles to ``[-pi, pi)``; values already in range are returned bit-for-bit."""
+    """Wrap angles to ``[-pi, pi)``; values already in range are returned bit-for-bit.
+
+    ``a - 2 pi floor((a + pi) / 2 pi)`` (``np.floor``: 6x faster than ``np.mod``), then a
+    correction by ``-+2 pi`` for rounding, which can land a result on ``pi`` or just below
+    ``-pi``, computed from the two masks as a number ``+1, 0, -1`` rather than with
+    ``np.where`` (which costs as much as ten additions here). An angle in range has
+    ``floor(...) = 0`` and comes back as ``a - 0.0``, unchanged, ``-0.0`` included (or, when
+    ``a + pi`` rounds up to ``2 pi``, as ``a - 2 pi`` plus ``2 pi``, exactly ``a`` again).
+    """
     a = np.asarray(angle, dtype=np.float64)
-    wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)  # floor: 6x faster than np.mod
-    wrapped = np.where(wrapped >= np.pi, wrapped - _TWO_PI, wrapped)  # rounding can reach pi
-    wrapped = np.where(wrapped < -np.pi, wrapped + _TWO_PI, wrapped)  # ... or just below -pi
-    return np.where((a >= -np.pi) & (a < np.pi), a, wrapped)
+    wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)
+    correction = np.subtract(wrapped >= np.pi, wrapped < -np.pi, dtype=np.float64)
+    return wrapped - _TWO_PI * correction
 
 
 def _float_array(value: ArrayLike, fn: str, name: str, what: str) -> FloatArray:
@@ -101,7 +108,7 @@ def _particles(particles: ArrayLike, fn: str) -> FloatArray:
         raise ValueError(f"{fn}: particles must have shape (N, 3), found shape {p.shape}")
     if p.shape[0] == 0:
         raise ValueError(f"{fn}: particles is an empty particle set (shape {p.shape}); need N >= 1")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise ValueError(f"{fn}: particles must be finite, found non-finite values")
     return p
 
@@ -110,7 +117,7 @@ def _pose3(pose: ArrayLike, fn: str, name: str) -> FloatArray:
     p = _float_array(pose, fn, name, "a pose (x, y, theta)")
     if p.shape != (3,):
         raise ValueError(f"{fn}: {name} must be one pose of shape (3,), found shape {p.shape}")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise ValueError(f"{fn}: {name} must be finite, found {p.tolist()}")
     return p
 
@@ -131,12 +138,12 @@ def _weights(weights: ArrayLike, fn: str) -> FloatArray:
         raise ValueError(f"{fn}: weights must be a 1-D array (N,), found shape {w.shape}")
     if w.shape[0] == 0:
         raise ValueError(f"{fn}: weights is empty; need N >= 1 weights")
-    if not np.all(np.isfinite(w)):
+    if not np.isfinite(w).all():
         raise ValueError(
             f"{fn}: weights must be finite, found {int(np.sum(~np.isfinite(w)))} "
             "non-finite value(s) (nan or inf)"
         )
-    if np.any(w < 0):
+    if w.min() < 0:  # min: no boolean temporary (w is finite and not empty here)
         raise ValueError(f"{fn}: weights must be >= 0, found negative weight {float(w.min())!r}")
     total = float(w.sum())
     if not total > 0.0:
@@ -283,12 +290,22 @@ def ips_likelihood(
 
 
 def _log_likelihood(p: FloatArray, z: FloatArray, sxy: float, syaw: float) -> FloatArray:
-    """:func:`ips_likelihood` on validated input."""
-    dx = z[0] - p[:, 0]
-    dy = z[1] - p[:, 1]
-    dyaw = _wrap(z[2] - p[:, 2])
+    """:func:`ips_likelihood` on validated input.
+
+    The yaw difference is wrapped by subtracting the nearest multiple of ``2 pi``
+    (``np.rint``): that is ``wrap(zyaw - theta)`` except that an exact ``+-pi`` may come out
+    as ``+pi`` rather than ``-pi``, which the square cannot tell apart. Four array operations
+    instead of :func:`_wrap`'s ten, for any ``theta`` and ``zyaw``.
+    """
+    zx, zy, zyaw = z.tolist()
+    dx = zx - p[:, 0]
+    dy = zy - p[:, 1]
+    dyaw = zyaw - p[:, 2]
+    dyaw -= _TWO_PI * np.rint(dyaw / _TWO_PI)
     const = -(_LOG_2PI + 2.0 * math.log(sxy)) - (0.5 * _LOG_2PI + math.log(syaw))
-    return -0.5 * (dx * dx + dy * dy) / (sxy * sxy) - 0.5 * (dyaw * dyaw) / (syaw * syaw) + const
+    return (
+        (dx * dx + dy * dy) * (-0.5 / (sxy * sxy)) + (dyaw * dyaw) * (-0.5 / (syaw * syaw)) + const
+    )
 
 
 def normalize_log_weights(log_weights: ArrayLike) -> FloatArray:
@@ -501,8 +518,9 @@ def _systematic(w: FloatArray, gen: np.random.Generator) -> IntArray:
     n = w.shape[0]
     c = _cumulative(w)  # in units of 1/N: pointer k sits at r + k
     r = gen.random()
-    taken = np.ceil(c - r)
-    counts = np.diff(taken, prepend=0.0).astype(np.int64)
+    taken = np.ceil(c - r).astype(np.int64)  # pointers below c_i
+    counts = taken.copy()
+    counts[1:] -= taken[:-1]  # taken_i - taken_(i-1); np.diff(prepend=...) is 3x slower
     return np.repeat(np.arange(n, dtype=np.int64), counts)
 
 
@@ -597,8 +615,9 @@ def particle_filter_step(
     params : labkit.filtering.FilterParams
         Noise model and resampling policy.
     rng : numpy.random.Generator
-        Source of randomness: the motion noise first (``(N, 3)`` normals), then the
-        resampler's draws when it resamples.
+        Source of randomness: the motion noise first (``rng.standard_normal((3, N))``, see
+        :func:`~solutions.motion_models.sample_motion_odometry`), then the resampler's draws
+        when it resamples.
 
     Returns
     -------
@@ -673,7 +692,9 @@ def _step(
         return moved, w, _StepInfo(ess, False, log_evidence)
     resample = _wheel if params.resampler == "wheel" else _systematic
     idx = resample(w, gen)
-    return moved[idx], np.full(n, 1.0 / n), _StepInfo(ess, True, log_evidence)
+    # np.take copies whole rows; moved[idx] goes through numpy's general fancy indexing,
+    # 4x slower on (N, 3) rows
+    return np.take(moved, idx, axis=0), np.full(n, 1.0 / n), _StepInfo(ess, True, log_evidence)
 
 
 RESET_CHI2: Final[float] = 16.27
