@@ -62,12 +62,14 @@ solve: $(STAMP)
 	$(PY) -m autograder.solve --out build/solved
 
 # The example class (data/example_class/, python -m autograder.example_class) graded as an
-# instructor would; short call and cell limits so that its endless loop costs seconds, not minutes.
+# instructor would; short call and cell limits so that its endless loop costs seconds, not minutes
+# (the slowest cell of the solved notebooks takes under 4 s here: 10 s leaves room for a busy
+# machine; the CLI's own defaults are 30 s a call and 120 s a cell).
 # A rerun resumes: only changed submissions are graded again.
 GRADE_OUT ?= build/grades
 grade: $(STAMP)
 	$(VENV)/bin/labkit-grade data/example_class --out $(GRADE_OUT) --jobs $(JOBS) \
-		--call-timeout 5 --cell-timeout 30
+		--call-timeout 5 --cell-timeout 10
 	@echo
 	@echo "reports:   $(GRADE_OUT)/grades.csv (one row per student), $(GRADE_OUT)/summary.md"
 	@echo "feedback:  $(GRADE_OUT)/students/<student>/feedback.html (and .md, results.json)"

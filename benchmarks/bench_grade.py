@@ -2,12 +2,16 @@
 
 * ``grade.overhead_s``: grading one complete submission (the solved notebooks 00-04, built by
   :func:`autograder.solve.solve_notebook`) through the jail, minus the time the notebooks' own
-  code needs: the same cells run in this process by :func:`autograder.notebook.run_notebook`
-  (after one untimed warm-up run, so imports are not counted as the notebooks' time), in the
-  same benchmark run. Median over ``LABKIT_BENCH_GRADE_REPEAT`` repetitions (default 3); the
-  grading and own times are recorded too (``grade.submission_s``, ``grade.own_code_s``).
-  Target: at most 3 s. What it measures: a fresh sandboxed interpreter per notebook (its
-  imports of numpy, matplotlib and labkit included), the boundary and the hidden tests.
+  code needs: each notebook's code cells run top to bottom in a fresh Python interpreter (a
+  plain ``exec`` of each cell, matplotlib headless: what a fresh kernel pays, imports
+  included, without the kernel's own start-up), in the same benchmark run. Median over
+  ``LABKIT_BENCH_GRADE_REPEAT`` repetitions (default 3); the grading and own times are
+  recorded too (``grade.submission_s``, ``grade.own_code_s``), and the own time of the same
+  cells re-run in a warm process where everything is imported already
+  (``grade.own_code_warm_s``, for comparison: the first version of this benchmark subtracted
+  that, which counted the notebooks' own imports as the grader's overhead).
+  Target: at most 3 s. What it measures: the sandbox's start-up, the jail's worker, the
+  boundary and the hidden tests (with the student functions' work in them).
 * ``grade.class_s``: the example class (``data/example_class``) duplicated to N students,
   graded by :func:`autograder.batch.grade_class` with ``jobs=2`` and the limits of
   ``make grade``; target at most 600 s for 100 students; ``grade.class_students_per_min``.
@@ -59,7 +63,42 @@ def _solved() -> list[tuple[str, object]]:
     return out
 
 
+_FRESH_RUNNER = """
+import json, sys
+import matplotlib
+matplotlib.use("Agg")
+namespace = {"__name__": "__main__", "display": lambda *a, **k: None}
+for source in json.load(open(sys.argv[1])):
+    exec(compile(source, "<cell>", "exec"), namespace)
+"""
+
+
 def _own_code_seconds(solved: list, workdir: Path) -> float:
+    """Each notebook's cells in a fresh interpreter, as a fresh kernel would run them."""
+    import json
+    import subprocess
+    import sys
+
+    from autograder.grade import notebook_cells
+
+    total = 0.0
+    for name, nb in solved:
+        cells = workdir / f"{name}.cells.json"
+        cells.write_text(json.dumps([source for _, source in notebook_cells(nb)]))
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-c", _FRESH_RUNNER, str(cells)],
+            cwd=workdir,
+            env={**os.environ, "MPLBACKEND": "Agg"},
+            check=True,
+            capture_output=True,
+        )
+        total += time.perf_counter() - start
+    return total
+
+
+def _own_code_warm_seconds(solved: list, workdir: Path) -> float:
+    """The same cells in this process, everything already imported."""
     from autograder.notebook import run_notebook
 
     start = time.perf_counter()
@@ -85,14 +124,16 @@ def bench_overhead(repeat: int) -> None:
     matplotlib.use("Agg")
     solved = _solved()
     with tempfile.TemporaryDirectory(prefix="labkit-bench-") as tmp:
-        _own_code_seconds(solved, Path(tmp))  # warm-up: imports, font cache
-        grading, own = [], []
+        _own_code_warm_seconds(solved, Path(tmp))  # warm-up: imports, font cache
+        grading, own, warm = [], [], []
         for _ in range(repeat):
             grading.append(_grading_seconds(solved))
             own.append(_own_code_seconds(solved, Path(tmp)))
+            warm.append(_own_code_warm_seconds(solved, Path(tmp)))
     overhead = [g - o for g, o in zip(grading, own, strict=True)]
     record("grade.submission_s", statistics.median(grading), "s")
     record("grade.own_code_s", statistics.median(own), "s")
+    record("grade.own_code_warm_s", statistics.median(warm), "s")
     record("grade.overhead_s", statistics.median(overhead), "s", "<= 3 s")
 
 
@@ -112,7 +153,7 @@ def bench_class(students: int) -> None:
     from autograder.batch import grade_class
     from autograder.jail import Limits
 
-    limits = Limits(call_timeout=5.0, cell_timeout=30.0)  # as in `make grade`
+    limits = Limits(call_timeout=5.0, cell_timeout=10.0)  # as in `make grade`
     with tempfile.TemporaryDirectory(prefix="labkit-bench-class-") as tmp:
         submissions = duplicate_class(students, Path(tmp) / "class")
         start = time.perf_counter()

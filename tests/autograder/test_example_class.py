@@ -19,7 +19,8 @@ from autograder.example_class import DEFAULT_OUT, DESIGN, build_class, expected_
 from autograder.jail import Limits
 from labkit.exercises import CATALOGUE
 
-LIMITS = Limits(call_timeout=5.0, cell_timeout=30.0)  # as in the Makefile's grade target
+# `make grade` allows 10 s a cell; the test allows more: it shares the machine with the suite
+LIMITS = Limits(call_timeout=5.0, cell_timeout=30.0)
 
 
 def test_committed_class_is_up_to_date(tmp_path: Path) -> None:
