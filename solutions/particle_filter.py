@@ -81,12 +81,8 @@ _LOG_2PI: Final[float] = math.log(_TWO_PI)
 def _wrap(angle: ArrayLike) -> FloatArray:
     """Wrap angles to ``[-pi, pi)``; values already in range are returned bit-for-bit.
 
-    ``a - 2 pi floor((a + pi) / 2 pi)`` (``np.floor``: 6x faster than ``np.mod``), then a
-    correction by ``-+2 pi`` for rounding, which can land a result on ``pi`` or just below
-    ``-pi``, computed from the two masks as a number ``+1, 0, -1`` rather than with
-    ``np.where`` (which costs as much as ten additions here). An angle in range has
-    ``floor(...) = 0`` and comes back as ``a - 0.0``, unchanged, ``-0.0`` included (or, when
-    ``a + pi`` rounds up to ``2 pi``, as ``a - 2 pi`` plus ``2 pi``, exactly ``a`` again).
+    The same computation as ``solutions.motion_models._wrap`` (its docstring says why it is
+    written this way); kept here so that this module's functions stand on their own.
     """
     a = np.asarray(angle, dtype=np.float64)
     wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)
