@@ -19,6 +19,9 @@ from pathlib import Path
 import nbformat
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from autograder import boundary
 from autograder.boundary import BoundaryError, decode, encode, pack_frame, unpack_frame
@@ -76,6 +79,29 @@ def test_boundary_round_trips_plain_values_exactly() -> None:
         assert type(got[key]) is np.ndarray and got[key].dtype == value[key].dtype
         assert np.array_equal(got[key], value[key]) and got[key].shape == value[key].shape
     assert type(got["s"]) is np.float32 and got["s"] == np.float32(1.25)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    arrays=st.lists(
+        hnp.arrays(
+            dtype=st.sampled_from(["<f8", "<f4", "<i8", "<i4", "<i2", "|i1", "<u8", "|u1", "|b1"]),
+            shape=hnp.array_shapes(min_dims=0, max_dims=4, min_side=0, max_side=5),
+        ),
+        max_size=6,
+    ),
+    transpose=st.booleans(),
+)
+def test_boundary_round_trips_any_plain_array_bit_for_bit(arrays, transpose) -> None:
+    # the oracle: the arrays themselves, compared byte for byte (nan payloads and -0.0 too)
+    if transpose:  # non-contiguous views cross as their data
+        arrays = [a.T for a in arrays]
+    got = roundtrip(arrays)
+    assert len(got) == len(arrays)
+    for sent, back in zip(arrays, got, strict=True):
+        assert type(back) is np.ndarray and back.dtype == sent.dtype and back.shape == sent.shape
+        assert back.flags.writeable and back.flags.owndata
+        assert np.ascontiguousarray(sent).tobytes() == back.tobytes()
 
 
 def test_boundary_rebuilds_labkit_values_and_generators() -> None:
