@@ -109,7 +109,8 @@ class Caps:
     Attributes
     ----------
     frame_bytes : int
-        Largest frame (header + JSON + npz), bytes.
+        Largest frame (header + JSON + array bytes), bytes; also the most bytes the arrays
+        of one decoded value may add up to (a tree may use each array once).
     json_bytes : int
         Largest JSON part, bytes.
     depth : int
@@ -221,7 +222,8 @@ def _plain_array(value: np.ndarray, where: str) -> np.ndarray:
     dtype = np.ndarray.__array__(value).dtype if isinstance(value, np.ndarray) else value.dtype
     _check_dtype(dtype, where)
     base = np.ndarray.view(value, np.ndarray) if isinstance(value, np.ndarray) else value
-    return np.array(base, dtype=dtype, copy=True, order="C", subok=False)
+    # little-endian, as frames are: a big-endian array crosses as the same numbers
+    return np.array(base, dtype=dtype.newbyteorder("<"), copy=True, order="C", subok=False)
 
 
 def _check_dtype(dtype: np.dtype, where: str) -> None:
@@ -257,6 +259,7 @@ def encode(value: Any, *, caps: Caps = DEFAULT_CAPS) -> tuple[dict[str, Any], di
 class _Decoder:
     def __init__(self, arrays: dict[str, np.ndarray], caps: Caps) -> None:
         self.arrays, self.caps, self.nodes = arrays, caps, 0
+        self.used: set[str] = set()  # each array once: a tree cannot multiply a frame's bytes
 
     def __call__(self, node: Any, where: str, depth: int = 0) -> Any:
         self.nodes += 1
@@ -273,7 +276,7 @@ class _Decoder:
         if t == "int" and type(v) is int and -_INT_LIMIT < v < _INT_LIMIT:
             return v
         if t == "float":
-            if type(v) in (int, float):
+            if type(v) is float or (type(v) is int and -_INT_LIMIT < v < _INT_LIMIT):
                 return float(v)
             if v in ("nan", "inf", "-inf"):
                 return float(v)
@@ -301,6 +304,9 @@ class _Decoder:
         ref, dtype = node.get("ref"), node.get("dtype")
         if type(ref) is not str or ref not in self.arrays or type(dtype) is not str:
             raise BoundaryError(f"{where}: an array reference that is missing")
+        if ref in self.used:
+            raise BoundaryError(f"{where}: array {ref!r} is referred to twice")
+        self.used.add(ref)
         a = self.arrays[ref]
         if a.dtype.str != dtype:
             raise BoundaryError(f"{where}: declared dtype {dtype}, found {a.dtype.str}")
@@ -310,7 +316,8 @@ class _Decoder:
                 raise BoundaryError(f"{where}: a scalar of shape {a.shape}")
             return a[()]
         shape = node.get("shape")
-        if type(shape) is not list or [int(s) for s in shape] != list(a.shape):
+        exact = type(shape) is list and all(type(n) is int for n in shape)
+        if not exact or shape != list(a.shape):
             raise BoundaryError(f"{where}: declared shape {shape}, found {list(a.shape)}")
         return np.array(a, copy=True, subok=False)
 
@@ -339,7 +346,7 @@ def _rebuild_rng(state: Any, where: str) -> np.random.Generator:
     bitgen = getattr(np.random, name)()
     try:
         bitgen.state = state
-    except (TypeError, ValueError, KeyError) as exc:
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
         raise BoundaryError(f"{where}: a malformed {name} state ({exc})") from None
     return np.random.Generator(bitgen)
 
@@ -351,13 +358,30 @@ def decode(tree: Any, arrays: dict[str, np.ndarray], *, caps: Caps = DEFAULT_CAP
     ------
     BoundaryError
         The tree breaks the schema, or refers to arrays that are missing or mis-declared.
+        Nothing else: the tree may come from the jail, so any other failure of the decoding
+        (a constructor, numpy) is reported as a BoundaryError too.
     """
-    return _Decoder(arrays, caps)(tree, "value")
+    try:
+        return _Decoder(arrays, caps)(tree, "value")
+    except BoundaryError:
+        raise
+    except RecursionError:
+        raise BoundaryError("value: too deeply nested") from None
+    except Exception as exc:  # never the grader's crash: the frame's fault
+        raise BoundaryError(f"value: cannot be decoded ({type(exc).__name__}: {exc})") from None
 
 
 # ----------------------------------------------------------------------------- frames
-_DTYPE_STR = re.compile(r"[<>|][biuf][1248]")
-"""How an array's dtype is written in a frame's table: byte order, kind, item size."""
+_DTYPE_STR = re.compile(r"\|b1|\|[iu]1|<[iu][248]|<f[248]")
+"""The dtypes an array may have in a frame's table: little-endian bool, integers and floats."""
+
+_MAX_NDIM = 32
+"""Most dimensions of an array in a frame (numpy allows 64)."""
+
+
+def _little_endian(a: np.ndarray) -> np.ndarray:
+    """``a`` C-ordered with a little-endian dtype (the frame's byte order on every host)."""
+    return np.asarray(a, dtype=a.dtype.newbyteorder("<"), order="C")
 
 
 def pack_frame(
@@ -375,8 +399,8 @@ def pack_frame(
     """
     table, blobs = [], []
     for key, value in arrays.items():
-        a = np.asarray(value, order="C")  # (ascontiguousarray would make a 0-d array 1-d)
-        _check_dtype(a.dtype, f"array {key!r}")
+        _check_dtype(np.asarray(value).dtype, f"array {key!r}")
+        a = _little_endian(np.asarray(value))  # (ascontiguousarray would make 0-d arrays 1-d)
         table.append([str(key), a.dtype.str, list(a.shape)])
         blobs.append(a.tobytes())
     text = json.dumps([meta, table], allow_nan=False, separators=(",", ":")).encode("utf-8")
@@ -414,11 +438,12 @@ def unpack_frame(
     """The ``(meta, arrays)`` of a frame made by :func:`pack_frame`.
 
     Every table entry is checked before any byte is read as an array: a unique string key, a
-    dtype string of :data:`ARRAY_KINDS` (``[<>|][biuf][1248]``, nothing else is even parsed),
-    a shape of at most ``caps.depth`` non-negative integers, and sizes that add up to exactly
-    the data announced. Arrays are then read-only views of ``data`` made by ``np.frombuffer``
-    (no container format, no unpickler: nothing in a frame can run code); :func:`decode`
-    copies them into fresh base arrays.
+    little-endian dtype string of :data:`ARRAY_KINDS` (:data:`_DTYPE_STR`; nothing else is
+    even given to ``np.dtype``), a shape of at most 32 integers from 0 to
+    ``caps.frame_bytes``, and sizes that add up to exactly the data announced. Arrays are
+    then read-only views of ``data`` made by ``np.frombuffer`` (no container format, no
+    unpickler: nothing in a frame can run code); :func:`decode` copies them into fresh base
+    arrays.
 
     Raises
     ------
@@ -430,14 +455,19 @@ def unpack_frame(
         raise BoundaryError("a frame whose length does not match its header")
     try:
         parts = json.loads(data[_HEAD.size : _HEAD.size + n_json].decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:  # ValueError: JSON, digits
         raise BoundaryError(f"a frame whose JSON is malformed ({exc})") from None
     if type(parts) is not list or len(parts) != 2 or type(parts[0]) is not dict:
         raise BoundaryError("a frame whose JSON is not [meta, table] with meta an object")
     meta, table = parts
     if type(table) is not list or len(table) > caps.arrays:
         raise BoundaryError(f"a frame whose array table is not a list of at most {caps.arrays}")
-    return meta, _arrays(memoryview(data)[_HEAD.size + n_json :], table, caps)
+    try:
+        return meta, _arrays(memoryview(data)[_HEAD.size + n_json :], table, caps)
+    except BoundaryError:
+        raise
+    except Exception as exc:  # the table passed its checks, numpy still refused: the frame's fault
+        raise BoundaryError(f"a malformed array ({type(exc).__name__}: {exc})") from None
 
 
 def _arrays(data: memoryview, table: list[Any], caps: Caps) -> dict[str, np.ndarray]:
@@ -456,8 +486,8 @@ def _arrays(data: memoryview, table: list[Any], caps: Caps) -> dict[str, np.ndar
             )
         if (
             type(shape) is not list
-            or len(shape) > caps.depth
-            or any(type(n) is not int or n < 0 for n in shape)
+            or len(shape) > _MAX_NDIM
+            or any(type(n) is not int or not 0 <= n <= caps.frame_bytes for n in shape)
         ):
             raise BoundaryError(f"array {key!r}: a shape that is not a list of sizes: {shape!r}")
         dtype = np.dtype(dtype_str)

@@ -401,8 +401,8 @@ def _run_pytest(test_file: Path, session: GradingSession, *extra: str) -> tuple[
         "autograder.plugin",
         "-p",
         "no:cacheprovider",
-        # these two end every session with gc.collect() twice (0.2 s with a grader's heap):
-        # the hidden tests raise no unraisable exceptions and start no threads
+        # unraisableexception ends every session with gc.collect() twice (0.2 s with a
+        # grader's heap); the hidden tests raise no unraisable exceptions and start no threads
         "-p",
         "no:unraisableexception",
         "-p",

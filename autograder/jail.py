@@ -616,8 +616,9 @@ class Jail:
             n = os.write(self._req, view)
             view = view[n:]
 
-    def _read(self, n: int, deadline: float) -> bytes:
-        parts, got = [], 0
+    def _read_into(self, view: memoryview, deadline: float) -> None:
+        """Fill ``view`` from the reply pipe (no copies: a frame may be 256 MiB)."""
+        got, n = 0, len(view)
         while got < n:
             left = deadline - time.monotonic()
             if left <= 0:
@@ -625,18 +626,19 @@ class Jail:
             ready, _, _ = select.select([self._resp], [], [], left)
             if not ready:
                 raise TimeoutError
-            chunk = os.read(self._resp, min(n - got, 1 << 20))
-            if not chunk:
+            k = os.readv(self._resp, [view[got : got + min(n - got, 1 << 20)]])
+            if not k:
                 raise EOFError
-            parts.append(chunk)
-            got += len(chunk)
-        return b"".join(parts)
+            got += k
 
     def _receive(self, deadline: float) -> tuple[dict[str, Any], dict[str, Any]]:
-        head = self._read(boundary.HEADER_BYTES, deadline)
-        n_json, n_npz = boundary.frame_lengths(head, caps=self.caps)
-        body = self._read(n_json + n_npz, deadline)
-        return boundary.unpack_frame(head + body, caps=self.caps)
+        head = bytearray(boundary.HEADER_BYTES)
+        self._read_into(memoryview(head), deadline)
+        n_json, n_data = boundary.frame_lengths(bytes(head), caps=self.caps)
+        frame = bytearray(boundary.HEADER_BYTES + n_json + n_data)
+        frame[: boundary.HEADER_BYTES] = head
+        self._read_into(memoryview(frame)[boundary.HEADER_BYTES :], deadline)
+        return boundary.unpack_frame(frame, caps=self.caps)
 
     def _died(self) -> str:
         proc = self._proc
@@ -707,7 +709,8 @@ class Jail:
                     continue
                 if meta.get("op") != "ready":
                     raise BoundaryError("an unexpected message while the cells ran")
-                errors = [_cell_error(e) for e in meta.get("errors", [])]
+                listed = meta.get("errors")
+                errors = [_cell_error(e) for e in listed] if isinstance(listed, list) else []
                 names = _names(meta.get("names", []))
                 got = meta.get("protections")
                 if isinstance(got, dict):
@@ -855,7 +858,7 @@ def _outcome(name: str, reply: dict[str, Any], arrays: dict[str, Any], caps: Cap
         if "args" in reply:
             args = tuple(boundary.decode(reply["args"], arrays, caps=caps))
             kwargs = dict(boundary.decode(reply["kwargs"], arrays, caps=caps))
-    except (BoundaryError, TypeError, ValueError) as exc:
+    except Exception as exc:  # BoundaryError, or anything else a forged reply provokes
         return CallOutcome(
             False,
             exc_type="BoundaryError",

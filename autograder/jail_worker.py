@@ -318,8 +318,8 @@ class Worker:
 
     def receive(self) -> tuple[dict[str, Any], dict[str, Any]]:
         head = _read_exact(self.fd_in, self.b.HEADER_BYTES)
-        n_json, n_npz = self.b.frame_lengths(head, caps=self.caps)
-        return self.b.unpack_frame(head + _read_exact(self.fd_in, n_json + n_npz), caps=self.caps)
+        n_json, n_data = self.b.frame_lengths(head, caps=self.caps)
+        return self.b.unpack_frame(head + _read_exact(self.fd_in, n_json + n_data), caps=self.caps)
 
     def run(self, cells: list[list[Any]]) -> None:
         import matplotlib

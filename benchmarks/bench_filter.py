@@ -16,10 +16,10 @@
 
   Fair conditions: all filters start from one particle set that the reference has tracked
   for 100 steps (a converged filter: the wheel's walk, which is slow on very unequal weights,
-  then costs what it costs in use), and the timings alternate in rounds (one step of each
-  loop, then 20 reference steps); each ratio is the median of the rounds' ratios, so that a
-  burst of load on a shared machine slows both sides of a ratio, not one. The loops' median
-  times are ``pf.step_10k_loop_ms`` and ``pf.step_10k_loop_stdlib_ms``.
+  then costs what it costs in use), and the timings alternate in rounds (the mean of two
+  steps of each loop, then of 40 reference steps); each ratio is the median of the rounds'
+  ratios, so that a burst of load on a shared machine slows both sides of a ratio, not one.
+  The loops' median times are ``pf.step_10k_loop_ms`` and ``pf.step_10k_loop_stdlib_ms``.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import random
 import statistics
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -133,6 +134,13 @@ class _Filter:
         self.i += 1
 
 
+def _mean_seconds(fn: Callable[[], object], calls: int) -> float:
+    start = time.perf_counter()
+    for _ in range(calls):
+        fn()
+    return (time.perf_counter() - start) / calls
+
+
 def bench_step() -> None:
     odom, ips = _readings()
     params = FilterParams(resample_threshold=1.0)  # resample every step: the worst case
@@ -169,10 +177,10 @@ def bench_step() -> None:
     for contestant in (loop, stdlib):
         contestant.p, contestant.w = ours.p.tolist(), ours.w.tolist()
     rounds: dict[str, list[float]] = {"loop": [], "stdlib": [], "ours": []}
-    for _ in range(ROUNDS):
-        rounds["loop"].append(median_seconds(loop, repeat=1, warmup=0))
-        rounds["stdlib"].append(median_seconds(stdlib, repeat=1, warmup=0))
-        rounds["ours"].append(median_seconds(ours, repeat=20, warmup=0))
+    for _ in range(ROUNDS):  # mean times within a round: a burst of load counts on every side
+        rounds["loop"].append(_mean_seconds(loop, 2))
+        rounds["stdlib"].append(_mean_seconds(stdlib, 2))
+        rounds["ours"].append(_mean_seconds(ours, 40))
 
     def ratio(name: str) -> float:
         return statistics.median(a / b for a, b in zip(rounds[name], rounds["ours"], strict=True))

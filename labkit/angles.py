@@ -65,5 +65,6 @@ def normalize_angle_scalar(angle: float) -> float:
     >>> normalize_angle_scalar(7.0) == float(normalize_angle(7.0))
     True
     """
+    angle = float(angle)  # a numpy float32 would otherwise be wrapped in float32
     wrapped = (angle + math.pi) % (2.0 * math.pi) - math.pi
     return wrapped - 2.0 * math.pi if wrapped >= math.pi else wrapped

@@ -73,6 +73,11 @@ def _wrap(angle: ArrayLike) -> FloatArray:
 def _wrap_float(a: float) -> float:
     """:func:`_wrap` of one Python float, with :mod:`math` (numpy costs ~1 us per operation on
     a scalar; this is called twice per motion step)."""
+    if not math.isfinite(a):  # two finite headings beyond 1e307 rad whose difference overflows
+        raise ValueError(
+            "sample_motion_odometry: odom_prev and odom_now headings must be ordinary angles, "
+            f"found a heading change of {a!r} rad"
+        )
     wrapped = a - _TWO_PI * math.floor((a + math.pi) / _TWO_PI)
     if wrapped >= math.pi:
         wrapped -= _TWO_PI

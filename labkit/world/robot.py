@@ -92,15 +92,21 @@ class CommandLimiter:
 
     def check(self, v: float, omega: float) -> tuple[float, float]:
         """Validate and clip a requested twist; returns the clipped ``(v, omega)``."""
+        requested = []
         for name, value in (("v", v), ("omega", omega)):
             if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
                 raise ValueError(f"command {name} must be a number (m/s or rad/s), found {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"command {name} must be finite, found {value!r}")
+            try:
+                as_float = float(value)
+            except OverflowError:  # an int beyond float's range
+                as_float = math.inf
+            if not math.isfinite(as_float):
+                raise ValueError(f"command {name} must be a finite float, found {value!r}")
+            requested.append(as_float)
         cfg = self.config
-        v_c = _clamp(float(v), cfg.max_speed)
-        w_c = _clamp(float(omega), cfg.max_turn_rate)
-        if (v_c, w_c) != (float(v), float(omega)):
+        v_c = _clamp(requested[0], cfg.max_speed)
+        w_c = _clamp(requested[1], cfg.max_turn_rate)
+        if (v_c, w_c) != tuple(requested):
             self.clipped += 1
             if not self._warned:
                 self._warned = True

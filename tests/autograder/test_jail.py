@@ -156,6 +156,11 @@ def test_boundary_refuses_pickles_odd_dtypes_and_lying_tables() -> None:
         ([["a0", "(2,)<f8", [1]]], bytes(16), "may not cross"),
         ([["a0", "<f16", [1]]], bytes(16), "may not cross"),
         ([["a0", "<c8", [1]]], bytes(8), "may not cross"),
+        ([["a0", "<f1", [1]]], bytes(1), "may not cross"),  # np.dtype would raise TypeError
+        ([["a0", "|b2", [1]]], bytes(2), "may not cross"),
+        ([["a0", ">f8", [1]]], bytes(8), "may not cross"),  # frames are little-endian
+        ([["a0", "<f8", [0, 2**62]]], b"", "not a list of sizes"),  # reshape would overflow
+        ([["a0", "<f8", [0] * 33]], b"", "not a list of sizes"),
         ([["a0", "<f8", [-1]]], bytes(8), "not a list of sizes"),
         ([["a0", "<f8", [2.0]]], bytes(16), "not a list of sizes"),
         ([["a0", "<f8", [3]]], bytes(16), "larger than the frame"),  # declares more than sent
@@ -170,6 +175,9 @@ def test_boundary_refuses_pickles_odd_dtypes_and_lying_tables() -> None:
     with pytest.raises(BoundaryError, match="not \\[meta, table\\]"):
         text = json.dumps({"op": "x"}).encode()
         unpack_frame(boundary._HEAD.pack(boundary._MAGIC, len(text), 0) + text)
+    digits = f'[{{"x": {"9" * 5000}}}, []]'.encode()  # json refuses ints this long
+    with pytest.raises(BoundaryError, match="malformed"):
+        unpack_frame(boundary._HEAD.pack(boundary._MAGIC, len(digits), 0) + digits)
     many = boundary.Caps(arrays=2)
     with pytest.raises(BoundaryError, match="at most 2"):
         unpack_frame(_frame({}, [[f"a{i}", "|u1", [1]] for i in range(3)], bytes(3)), caps=many)
@@ -193,6 +201,14 @@ def test_boundary_refuses_oversized_frames() -> None:
         decode(tree, arrays)
     with pytest.raises(BoundaryError, match="schema"):
         decode({"t": "pickle", "v": "gASV"}, {})
+    with pytest.raises(BoundaryError, match="schema"):
+        decode({"t": "float", "v": 10**400}, {})  # float() would raise OverflowError
+    one = {"t": "array", "ref": "a0", "dtype": "<f8", "shape": [1000]}
+    with pytest.raises(BoundaryError, match="referred to twice"):  # no multiplying the bytes
+        decode({"t": "list", "v": [one] * 300}, {"a0": np.zeros(1000)})
+    # a big-endian array crosses as the same numbers, in the frames' byte order
+    got = roundtrip(np.arange(4, dtype=">f8"))
+    assert got.dtype == np.dtype("<f8") and got.tolist() == [0.0, 1.0, 2.0, 3.0]
 
 
 # ----------------------------------------------------------------------------- the jail

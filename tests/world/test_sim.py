@@ -174,7 +174,14 @@ def test_commands_beyond_limits_are_clipped_with_one_warning():
 
 @pytest.mark.parametrize(
     ("v", "w", "name"),
-    [(math.nan, 0.0, "v"), (0.0, math.inf, "omega"), ("fast", 0.0, "v"), (0.1, None, "omega")],
+    [
+        (math.nan, 0.0, "v"),
+        (0.0, math.inf, "omega"),
+        ("fast", 0.0, "v"),
+        (0.1, None, "omega"),
+        (10**400, 0.0, "v"),  # an int beyond float's range
+        (0.0, np.float32("nan"), "omega"),
+    ],
 )
 def test_bad_commands_raise_naming_the_argument(v, w, name):
     sim = quiet_sim(room())
