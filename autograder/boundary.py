@@ -399,8 +399,9 @@ def pack_frame(
     """
     table, blobs = [], []
     for key, value in arrays.items():
-        _check_dtype(np.asarray(value).dtype, f"array {key!r}")
-        a = _little_endian(np.asarray(value))  # (ascontiguousarray would make 0-d arrays 1-d)
+        a = np.asarray(value)
+        _check_dtype(a.dtype, f"array {key!r}")
+        a = _little_endian(a)  # (ascontiguousarray would make 0-d arrays 1-d)
         table.append([str(key), a.dtype.str, list(a.shape)])
         blobs.append(a.tobytes())
     text = json.dumps([meta, table], allow_nan=False, separators=(",", ":")).encode("utf-8")
