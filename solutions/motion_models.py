@@ -30,6 +30,7 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Final
 
 import numpy as np
@@ -68,6 +69,45 @@ def _wrap(angle: ArrayLike) -> FloatArray:
     wrapped = a - _TWO_PI * np.floor((a + np.pi) / _TWO_PI)
     correction = np.subtract(wrapped >= np.pi, wrapped < -np.pi, dtype=np.float64)
     return wrapped - _TWO_PI * correction
+
+
+def _wrap_into(angle: FloatArray, scratch: FloatArray, out: FloatArray) -> FloatArray:
+    """:func:`_wrap` of a float64 array written into ``out``, bit-for-bit the same values.
+
+    For the particle filter's inner loop: no temporary array at all (the same operations in
+    place, ``out=``), at the price of overwriting ``angle`` and ``scratch`` (same shape as
+    ``angle``; ``out`` may be a strided view, such as a column of an ``(N, 3)`` array). The
+    rounding correction, almost always zero, is skipped when no result needs it (``a - 0.0``
+    is ``a``, so the values are those of :func:`_wrap` either way), and so is everything when
+    every angle is in range already (the common case for particles that were wrapped at the
+    last step and turned a little: :func:`_wrap` returns such angles bit-for-bit). Returns
+    ``scratch``, free for the caller's next use.
+    """
+    if -np.pi <= angle.min() and angle.max() < np.pi:  # two reductions instead of ten passes
+        out[...] = angle
+        return scratch
+    np.add(angle, np.pi, out=scratch)
+    scratch /= _TWO_PI
+    np.floor(scratch, out=scratch)
+    scratch *= _TWO_PI
+    wrapped = np.subtract(angle, scratch, out=angle)
+    if wrapped.max() >= np.pi or wrapped.min() < -np.pi:  # two reductions, no mask arrays
+        np.subtract(wrapped >= np.pi, wrapped < -np.pi, out=scratch, dtype=np.float64)
+        scratch *= _TWO_PI
+        np.subtract(wrapped, scratch, out=out)
+    else:
+        out[...] = wrapped
+    return scratch
+
+
+def _common_turns(angle: FloatArray) -> float | None:
+    """``rint(angle / 2 pi)`` when it is the same number for every element, else None.
+
+    Dividing by ``2 pi`` and rounding never reverse an order, so the smallest and the largest
+    angle decide: two reductions, cheaper than the three passes that compute every element's.
+    """
+    turns = np.rint(angle.min() / _TWO_PI)
+    return float(turns) if turns == np.rint(angle.max() / _TWO_PI) else None
 
 
 def _wrap_float(a: float) -> float:
@@ -300,7 +340,7 @@ _FLOAT32_TRIG_MIN_SD: Final[float] = 1e-3
 
 
 def _cos_sin(
-    heading: FloatArray, noise_sd: float
+    heading: FloatArray, noise_sd: float, scratch: FloatArray
 ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
     """``cos`` and ``sin`` of noisy headings (rad, shape (N,)), float32 when the noise allows.
 
@@ -315,12 +355,25 @@ def _cos_sin(
     0.02 % of the spread the noise itself gives the positions across the heading,
     ``|trans| noise_sd``: no statistic of the samples can see it. Below it (noiseless or nearly
     noiseless motion, which must be exact to rounding) float64. The float32 results are upcast
-    by the caller's float64 arithmetic.
+    by the caller's float64 arithmetic. ``scratch`` (float64, shape (N,)) is overwritten: it
+    holds the reduction's intermediate, so that no float64 temporary is allocated.
     """
     if noise_sd >= _FLOAT32_TRIG_MIN_SD:
-        reduced = heading - _TWO_PI * np.rint(heading / _TWO_PI)  # nearest multiple of 2 pi
-        h32 = reduced.astype(np.float32)
-        return np.cos(h32), np.sin(h32)
+        # heading - 2 pi rint(heading / 2 pi), rounded to float32 on the way out of the last
+        # operation (the same value as .astype(float32)), with no float64 temporary
+        cos_h = np.empty(heading.shape, np.float32)
+        turns = _common_turns(heading)
+        if turns is None:  # in place in scratch
+            np.divide(heading, _TWO_PI, out=scratch)
+            np.rint(scratch, out=scratch)  # the nearest multiple of 2 pi, in turns
+            scratch *= _TWO_PI
+            np.subtract(heading, scratch, out=cos_h)
+        else:  # one pass, h + (0.0 - 2 pi k): for k = 0 that adds +0.0, which turns a heading
+            # of -0.0 into 0.0 exactly as h - 2 pi rint(h / 2 pi) does
+            np.add(heading, 0.0 - _TWO_PI * turns, out=cos_h)
+        sin_h = np.sin(cos_h)
+        np.cos(cos_h, out=cos_h)  # in place: the reduced heading is not needed any more
+        return cos_h, sin_h
     return np.cos(heading), np.sin(heading)
 
 
@@ -413,8 +466,9 @@ def sample_motion_odometry(
     alphas : array_like of float, shape (4,)
         ``alpha1..alpha4``, dimensionless, ``>= 0``.
     rng : numpy.random.Generator
-        Source of noise: one call ``rng.standard_normal((3, N))``, float64 (row 0 for
-        ``rot1``, row 1 for ``trans``, row 2 for ``rot2``).
+        Source of noise: three calls of ``N`` standard normals each, float64, for ``rot1``,
+        then ``trans``, then ``rot2`` (the same numbers as one call
+        ``rng.standard_normal((3, N))``, row by row).
 
     Returns
     -------
@@ -444,21 +498,51 @@ def sample_motion_odometry(
     p = _poses(poses, fn)
     prev = _odom_pose(odom_prev, fn, "odom_prev")
     now = _odom_pose(odom_now, fn, "odom_now")
-    a1, a2, a3, a4 = _alphas(alphas, 4, fn).tolist()  # Python floats: scalar maths is cheaper
-    rot1, trans, rot2 = _odometry_deltas(prev, now)
+    return _sample_odometry(p, prev, now, _alphas(alphas, 4, fn).tolist(), rng)
+
+
+def _sample_odometry(
+    p: FloatArray,
+    odom_prev: FloatArray,
+    odom_now: FloatArray,
+    alphas: Sequence[float],
+    rng: np.random.Generator,
+) -> FloatArray:
+    """:func:`sample_motion_odometry` on validated input (what the particle filter calls).
+
+    Every array operation writes into an existing array (``out=``, ``+=``, ``*=``): the filter
+    calls this at every step, and fresh temporaries of N floats each cost time to allocate
+    and, when the C library hands freed memory back to the system between steps, page faults
+    to get it back. Three arrays of N float64 and two of N float32 besides the result; the
+    values are those of the formulas in the order they are written (``rot1 - sd z`` as
+    ``(-sd) z + rot1``: negation is exact, so the float64 results are the same).
+    """
+    a1, a2, a3, a4 = alphas  # Python floats: scalar maths is cheaper
+    rot1, trans, rot2 = _odometry_deltas(odom_prev, odom_now)
     r1, t2, r2 = rot1 * rot1, trans * trans, rot2 * rot2
     sd_rot1 = math.sqrt(a1 * r1 + a2 * t2)  # the standard deviations of the three noises
     sd_trans = math.sqrt(a3 * t2 + a4 * (r1 + r2))
     sd_rot2 = math.sqrt(a1 * r2 + a2 * t2)
     rows = p.reshape(-1, 3)
-    z = rng.standard_normal((3, rows.shape[0]))  # rows of noise: contiguous, fast to scale
-    rot1_hat = rot1 - sd_rot1 * z[0]
-    trans_hat = trans - sd_trans * z[1]
-    rot2_hat = rot2 - sd_rot2 * z[2]
-    heading = rows[:, 2] + rot1_hat  # the direction of the translation
-    cos_h, sin_h = _cos_sin(heading, sd_rot1)
+    n = rows.shape[0]
+    heading = rng.standard_normal(n)  # the rot1 noise, then rot1_hat, then the heading
+    heading *= -sd_rot1
+    heading += rot1  # rot1_hat
+    heading += rows[:, 2]  # theta + rot1_hat: the direction of the translation
+    trans_hat = np.empty(n)  # first the scratch of _cos_sin
+    cos_h, sin_h = _cos_sin(heading, sd_rot1, trans_hat)
+    rng.standard_normal(out=trans_hat)  # the trans noise, in place
+    trans_hat *= -sd_trans
+    trans_hat += trans
+    rot2_hat = rng.standard_normal(n)  # the rot2 noise
+    rot2_hat *= -sd_rot2
+    rot2_hat += rot2
+    heading += rot2_hat  # theta + rot1_hat + rot2_hat
     out = np.empty_like(rows)
-    out[:, 0] = rows[:, 0] + trans_hat * cos_h
-    out[:, 1] = rows[:, 1] + trans_hat * sin_h
-    out[:, 2] = _wrap(heading + rot2_hat)
+    x, y, theta = out[:, 0], out[:, 1], out[:, 2]  # column views, written in place
+    scratch = _wrap_into(heading, rot2_hat, theta)  # rot2_hat is free now: the wrap's scratch
+    np.multiply(trans_hat, cos_h, out=scratch)  # contiguous, then one pass into the column
+    np.add(rows[:, 0], scratch, out=x)
+    np.multiply(trans_hat, sin_h, out=scratch)
+    np.add(rows[:, 1], scratch, out=y)
     return out.reshape(p.shape)

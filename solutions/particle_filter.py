@@ -50,7 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from labkit.filtering import FilterParams
 from labkit.world import RunLog, load_world
-from solutions.motion_models import sample_motion_odometry
+from solutions.motion_models import _sample_odometry
 
 __all__ = [
     "FilterTrack",
@@ -292,16 +292,34 @@ def _log_likelihood(p: FloatArray, z: FloatArray, sxy: float, syaw: float) -> Fl
     (``np.rint``): that is ``wrap(zyaw - theta)`` except that an exact ``+-pi`` may come out
     as ``+pi`` rather than ``-pi``, which the square cannot tell apart. Four array operations
     instead of :func:`_wrap`'s ten, for any ``theta`` and ``zyaw``.
+
+    Computed in place in two arrays of N floats (three when the particles' yaw differences
+    span more than one multiple of ``2 pi``), the first of them returned (the filter calls
+    this at every step: fewer temporaries, less time), with the values of the formula
+    ``(dx^2 + dy^2) (-1 / (2 sxy^2)) + dyaw^2 (-1 / (2 syaw^2)) + const`` evaluated in that
+    order.
     """
     zx, zy, zyaw = z.tolist()
-    dx = zx - p[:, 0]
-    dy = zy - p[:, 1]
-    dyaw = zyaw - p[:, 2]
-    dyaw -= _TWO_PI * np.rint(dyaw / _TWO_PI)
-    const = -(_LOG_2PI + 2.0 * math.log(sxy)) - (0.5 * _LOG_2PI + math.log(syaw))
-    return (
-        (dx * dx + dy * dy) * (-0.5 / (sxy * sxy)) + (dyaw * dyaw) * (-0.5 / (syaw * syaw)) + const
-    )
+    out = np.subtract(zx, p[:, 0])  # dx, then the whole log-likelihood
+    out *= out
+    d = np.subtract(zy, p[:, 1])  # dy, then dyaw
+    d *= d
+    out += d  # dx^2 + dy^2
+    out *= -0.5 / (sxy * sxy)
+    np.subtract(zyaw, p[:, 2], out=d)  # dyaw
+    k_min, k_max = np.rint(d.min() / _TWO_PI), np.rint(d.max() / _TWO_PI)
+    if k_min != k_max:  # different turns: each element's own, in place in one array
+        turns = np.divide(d, _TWO_PI)
+        np.rint(turns, out=turns)
+        turns *= _TWO_PI
+        d -= turns  # dyaw wrapped
+    elif k_min != 0:  # rint(dyaw / 2 pi) never decreases: min and max agree, so all do
+        d -= _TWO_PI * k_min
+    d *= d
+    d *= -0.5 / (syaw * syaw)
+    out += d
+    out += -(_LOG_2PI + 2.0 * math.log(sxy)) - (0.5 * _LOG_2PI + math.log(syaw))
+    return out
 
 
 def normalize_log_weights(log_weights: ArrayLike) -> FloatArray:
@@ -508,16 +526,22 @@ def _systematic(w: FloatArray, gen: np.random.Generator) -> IntArray:
 
     With the cumulative weights ``c`` in units of 1/N (``c_N = N``) and the pointers
     ``r + k``, particle ``i`` is taken once for each pointer in ``[c_(i-1), c_i)``, that is
-    ``ceil(c_i - r) - ceil(c_(i-1) - r)`` times: no search needed. A difference of two ceilings
-    of numbers ``N w_i`` apart is ``floor(N w_i)`` or ``ceil(N w_i)``, and 0 for ``w_i = 0``.
+    ``taken_i - taken_(i-1)`` times, with ``taken_i = ceil(c_i - r)`` the number of pointers
+    below ``c_i``: no search needed. A difference of two ceilings of numbers ``N w_i`` apart is
+    ``floor(N w_i)`` or ``ceil(N w_i)``, and 0 for ``w_i = 0``.
+
+    The indices themselves: pointer ``k`` lands on the first particle with ``taken_i > k``,
+    whose index is the number of particles with ``taken_i <= k`` (``taken`` never decreases),
+    so the index array is the running total of a histogram of ``taken``: ``np.bincount`` and
+    ``np.cumsum``, two passes (the same indices as ``np.repeat(np.arange(N), counts)``, at
+    half its cost).
     """
     n = w.shape[0]
     c = _cumulative(w)  # in units of 1/N: pointer k sits at r + k
-    r = gen.random()
-    taken = np.ceil(c - r).astype(np.int64)  # pointers below c_i
-    counts = taken.copy()
-    counts[1:] -= taken[:-1]  # taken_i - taken_(i-1); np.diff(prepend=...) is 3x slower
-    return np.repeat(np.arange(n, dtype=np.int64), counts)
+    c -= gen.random()  # in place (c is ours): c_i - r
+    np.ceil(c, out=c)  # taken_i, the pointers below c_i, in [0, N]
+    hits = np.bincount(c.astype(np.int64), minlength=n + 1)[:n]  # hits[k] = #{i: taken_i = k}
+    return np.cumsum(hits, out=hits)  # in place: #{i: taken_i <= k}, the particle of pointer k
 
 
 def estimate_pose(particles: ArrayLike, weights: ArrayLike) -> FloatArray:
@@ -611,7 +635,8 @@ def particle_filter_step(
     params : labkit.filtering.FilterParams
         Noise model and resampling policy.
     rng : numpy.random.Generator
-        Source of randomness: the motion noise first (``rng.standard_normal((3, N))``, see
+        Source of randomness: the motion noise first (``3 N`` standard normals, the numbers of
+        ``rng.standard_normal((3, N))``, see
         :func:`~solutions.motion_models.sample_motion_odometry`), then the resampler's draws
         when it resamples.
 
@@ -669,19 +694,20 @@ def _step(
     z = None if ips_pose is None else _pose3(ips_pose, fn, "ips_pose")
     gen = _rng(rng, fn)
 
-    moved = sample_motion_odometry(p, prev, now, params.alphas, gen)
-    w = w / w.sum()
+    # sample_motion_odometry without validating again what was validated above
+    moved = _sample_odometry(p, prev, now, params.alphas, gen)
+    w = w / w.sum()  # a new array: the in-place operations below never touch the input
     if z is None:
         return moved, w, _StepInfo(effective_sample_size(w), False, math.nan)
     with np.errstate(divide="ignore"):  # a weight of 0 is a log-weight of -inf
-        log_w = np.log(w)
+        log_w = np.log(w, out=w)  # in place, as every step below: no temporaries of N floats
     log_w += _log_likelihood(moved, z, params.sigma_xy, params.sigma_yaw)
     top = float(log_w.max())  # finite: w has a positive entry, the likelihood is finite
     log_w -= top
     e = np.exp(log_w, out=log_w)  # normalised in log space: the largest term is exp(0) = 1
     total = float(e.sum())
     log_evidence = top + math.log(total)  # log sum_i w_i p(z | x_i)
-    w = e / total
+    w = np.divide(e, total, out=e)
     n = w.shape[0]
     ess = float(1.0 / np.dot(w, w))
     if ess >= params.resample_threshold * n:
