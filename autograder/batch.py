@@ -58,7 +58,7 @@ from autograder.grade import (
     hidden_test_file,
     identify_notebook,
 )
-from autograder.jail import Limits
+from autograder.jail import JailHost, Limits
 from autograder.notebook import NotebookError, read_notebook
 from labkit.exercises import CATALOGUE, exercises_in
 
@@ -177,8 +177,35 @@ def grade_student(
     sandbox: bool | None,
     settings: str,
 ) -> dict[str, Any]:
-    """Grade one student's notebooks, write their record and feedback; the record."""
+    """Grade one student's notebooks, write their record and feedback; the record.
+
+    All of the student's notebooks run in one sandbox (:class:`~autograder.jail.JailHost`),
+    each in a fresh worker forked from it, so the kit is imported once per student.
+    """
     t0 = time.monotonic()
+    with JailHost(limits, sandbox=sandbox) as host:
+        notebooks, problems = _grade_files(sub, limits, hidden_dir, host)
+    record = {
+        "format": RECORD_FORMAT,
+        "student": sub.student,
+        "digest": sub.digest(),
+        "settings": settings,
+        "notebooks": notebooks,
+        "problems": problems,
+        "seconds": round(time.monotonic() - t0, 3),
+    }
+    folder = out / "students" / sub.student
+    write_atomic(folder / "feedback.md", feedback_markdown(record))
+    write_atomic(folder / "feedback.html", feedback_html(record))
+    write_atomic(folder / "results.json", json.dumps(gradescope_results(record), indent=1) + "\n")
+    write_atomic(folder / "record.json", json.dumps(record, indent=1) + "\n")  # last: "finished"
+    return record
+
+
+def _grade_files(
+    sub: Submission, limits: Limits, hidden_dir: Path | None, host: JailHost
+) -> tuple[dict[str, Any], list[str]]:
+    """Each of a submission's files graded (in ``host``), and the problems of those that are not."""
     notebooks: dict[str, Any] = {}
     problems: list[str] = []
     for path in sub.files:
@@ -198,27 +225,13 @@ def grade_student(
             problems.append(f"{path.name}: notebook {name} is not graded")
             continue
         try:
-            result = grade_jailed(nb, name, hidden_dir=hidden_dir, limits=limits, sandbox=sandbox)
+            result = grade_jailed(nb, name, hidden_dir=hidden_dir, limits=limits, host=host)
         except Exception as exc:  # the grader's failure (GradingError or a bug): this notebook
             why = str(exc) if isinstance(exc, GradingError) else f"{type(exc).__name__}: {exc}"
             notebooks[name] = {"file": path.name, "grading_error": why[:2000]}
             continue
         notebooks[name] = {"file": path.name, **result.to_dict()}
-    record = {
-        "format": RECORD_FORMAT,
-        "student": sub.student,
-        "digest": sub.digest(),
-        "settings": settings,
-        "notebooks": notebooks,
-        "problems": problems,
-        "seconds": round(time.monotonic() - t0, 3),
-    }
-    folder = out / "students" / sub.student
-    write_atomic(folder / "feedback.md", feedback_markdown(record))
-    write_atomic(folder / "feedback.html", feedback_html(record))
-    write_atomic(folder / "results.json", json.dumps(gradescope_results(record), indent=1) + "\n")
-    write_atomic(folder / "record.json", json.dumps(record, indent=1) + "\n")  # last: "finished"
-    return record
+    return notebooks, problems
 
 
 def _strip_paths(text: str, path: Path) -> str:

@@ -39,7 +39,7 @@ from typing import Any
 import nbformat
 import pytest
 
-from autograder.jail import Jail, Limits, jail_namespace
+from autograder.jail import Jail, JailHost, Limits, jail_namespace
 from autograder.notebook import (
     CellError,
     NotebookError,
@@ -313,9 +313,15 @@ def grade_jailed(
     hidden_dir: str | os.PathLike[str] | None = None,
     limits: Limits | None = None,
     sandbox: bool | None = None,
+    host: JailHost | None = None,
 ) -> GradeResult:
-    """Grade a read and identified notebook through the jail (see :func:`grade_notebook`)."""
-    with Jail(notebook_cells(nb), limits, sandbox=sandbox) as jail:
+    """Grade a read and identified notebook through the jail (see :func:`grade_notebook`).
+
+    ``host``: the submission's :class:`~autograder.jail.JailHost`, shared by all of one
+    student's notebooks (the kit is then imported once per student); by default the
+    notebook gets a sandbox of its own.
+    """
+    with Jail(notebook_cells(nb), limits, sandbox=sandbox, host=host) as jail:
         run = jail.run()
         tests = run_hidden_tests(notebook, jail_namespace(jail), hidden_dir=hidden_dir)
         info = {

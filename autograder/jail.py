@@ -1,11 +1,16 @@
 """The jail: one separate, limited process per submission, which the grader talks to in plain data.
 
-:class:`Jail` starts ``python -I -S worker.py`` (:mod:`autograder.jail_worker`, copied with
-:mod:`autograder.boundary` into a read-only ``bin`` folder) in its own process group and
-session, sends it the notebook's code cells (magics already neutralised by
-:func:`autograder.notebook.code_of`), then calls the graded functions by name. Only frames of
-:mod:`autograder.boundary` cross; stdout and stderr go to a pipe that is drained, capped and
-never parsed; the exit code means nothing but "it died".
+:class:`JailHost` starts one sandbox per submission: ``python -I -S worker.py``
+(:mod:`autograder.jail_worker`, copied with :mod:`autograder.boundary` into a read-only ``bin``
+folder) in its own process group and session, which imports numpy, matplotlib and labkit once
+and then forks a fresh worker for each notebook (and each restart), in milliseconds instead of
+a second. :class:`Jail` asks the host for a worker, sends it the notebook's code cells (magics
+already neutralised by :func:`autograder.notebook.code_of`), then calls the graded functions by
+name. Only frames of :mod:`autograder.boundary` cross; stdout and stderr go to a pipe that is
+drained, capped and never parsed; the exit code means nothing but "it died". Sharing the host
+changes nothing a notebook can see: the host runs no student code, ends the previous worker
+and empties the working folder before each fork, and every worker starts from the host's
+pristine imports (``tests/autograder/test_jail_host.py``).
 
 Two modes, chosen by :func:`sandbox_available`:
 
@@ -27,11 +32,12 @@ Two modes, chosen by :func:`sandbox_available`:
 
 In both modes the worker lowers its own rlimits before any student code runs (CPU time, address
 space, processes, file size, open files) and, on x86-64 Linux, installs a seccomp filter that
-refuses to create processes (threads are fine), so a fork bomb fails at its first fork, and to
-signal, trace or open non-unix sockets to anything but itself (so that, in the fallback, the
-grader and the other students' workers are out of reach). The grader enforces the deadlines
-from outside: per cell, per call and per notebook, with ``SIGKILL`` to the process group (and,
-under bubblewrap, the whole pid namespace with it). A notebook whose code is too large to send
+refuses to create processes (threads are fine), so a fork bomb fails at its first fork, to
+leave its process group, and to signal, trace or open non-unix sockets to anything but itself
+(so that, in the fallback, the grader and the other students' workers are out of reach). The
+grader enforces the deadlines from outside: per cell, per call and per notebook, with
+``SIGKILL`` to the sandbox's process group (and, under bubblewrap, the whole pid namespace
+with it); the next worker then gets a new sandbox. A notebook whose code is too large to send
 (``Caps.json_bytes``) fails as a whole at once, with that reason, instead of crashing every
 restart.
 
@@ -56,6 +62,7 @@ import platform
 import select
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import sysconfig
@@ -73,6 +80,7 @@ from autograder.boundary import BoundaryError, Caps
 __all__ = [
     "CallOutcome",
     "Jail",
+    "JailHost",
     "JailWarning",
     "Limits",
     "NotCallable",
@@ -330,29 +338,57 @@ def _mpl_template() -> str | None:
     return str(folder)
 
 
-# ----------------------------------------------------------------------------- the jail
-class Jail:
-    """One jailed worker for one notebook (restarted after a crash). Use as a context manager.
+# ----------------------------------------------------------------------------- the host
+PRELOAD = (
+    "numpy",
+    "matplotlib.pyplot",
+    "labkit",
+    "labkit.angles",
+    "labkit.checks",
+    "labkit.demos",
+    "labkit.exercises",
+    "labkit.filtering",
+    "labkit.grid",
+    "labkit.mapio",
+    "labkit.mapping",
+    "labkit.plotting",
+    "labkit.scan",
+    "labkit.world",
+)
+"""Modules the host imports once per sandbox, before it forks the first worker."""
+HOST_REPLY_TIMEOUT = 10.0
+"""Seconds the host may take to answer a request (it only forks and reaps); then it is killed."""
+
+
+class JailHost:
+    """The sandbox of one submission: one process that imports the kit once and forks workers.
+
+    Starting a sandbox costs a new interpreter and its imports (numpy, matplotlib, labkit:
+    about a second on the course machine); a notebook graded in its own sandbox pays that
+    every time, and again at every restart after a crash. A host runs
+    :class:`autograder.jail_worker.Host` in one sandbox (bubblewrap or the fallback, as
+    :class:`Jail` describes), imports :data:`PRELOAD` there, and forks a fresh worker for
+    each :class:`Jail` that uses it, in milliseconds. The host runs no student code; it ends
+    the previous worker and empties the working folder before each fork, so a notebook starts
+    as it would in a new sandbox. A deadline that passes kills the whole sandbox from outside
+    (:meth:`kill`: SIGKILL to its process group, and with bubblewrap its pid namespace); the
+    next worker then gets a new one.
+
+    One host serves one submission (all of one student's notebooks): their workers share its
+    working folder's tmpfs and its processes, never another student's. Use as a context
+    manager, or let each :class:`Jail` make its own.
 
     Parameters
     ----------
-    cells : list of (int, str)
-        The code cells to run, ``(index in nb.cells, neutralised source)``.
     limits : Limits, optional
-        Times and sizes; :class:`Limits` defaults.
+        The sandbox's sizes (``tmp_mb``, ``file_mb``, ``open_files``) come from here; each
+        worker gets its own :class:`Limits` from its :class:`Jail`.
     sandbox : bool, optional
         Force bubblewrap (``True``, error when unavailable) or the fallback (``False``);
         default: bubblewrap when :func:`sandbox_available`.
     """
 
-    def __init__(
-        self,
-        cells: list[tuple[int, str]],
-        limits: Limits | None = None,
-        *,
-        sandbox: bool | None = None,
-    ) -> None:
-        self.cells = [(int(i), str(s)) for i, s in cells]
+    def __init__(self, limits: Limits | None = None, *, sandbox: bool | None = None) -> None:
         self.limits = limits or Limits()
         if sandbox is None:
             sandbox = sandbox_available()
@@ -361,50 +397,127 @@ class Jail:
         if not sandbox:
             _warn_fallback()
         self.sandbox = sandbox
-        self.caps = Caps(frame_bytes=int(self.limits.message_mb * 2**20))
-        self.skip: dict[int, tuple[str, str]] = {}  # cell index -> (exc_type, message)
-        self.restarts = 0
-        self.crashes = 0
-        self.timeouts = 0
-        self.spent = 0.0
+        self.starts = 0
+        """Sandboxes started so far (1 + the kills after deadlines, when all went well)."""
         self._proc: subprocess.Popen[bytes] | None = None
+        self._sock: socket.socket | None = None
         self._root: Path | None = None
-        self._run: RunOutcome | None = None
-        self._output = bytearray()
-        self._dropped = 0
         self._next_id = 0
-        self._strikes: dict[str, int] = {}
-        self.poisoned: dict[str, tuple[str, str]] = {}
-        self.protections: dict[str, Any] = {}
-        """What the worker applied besides rlimits (``landlock`` ABI, ``seccomp``)."""
+        self._log = bytearray()
 
-    # ------------------------------------------------------------------ lifecycle
-    def __enter__(self) -> Jail:
+    def __enter__(self) -> JailHost:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
     def close(self) -> None:
-        """Kill the worker (if any) and remove the jail's folders."""
-        self._kill()
+        """Kill the sandbox (if any) and remove its folders."""
+        self.kill()
         if self._root is not None:
             shutil.rmtree(self._root, ignore_errors=True)
             self._root = None
 
     @property
-    def output(self) -> str:
-        """What the worker printed (capped; for feedback to humans, never parsed)."""
-        text = self._output.decode("utf-8", "replace")
-        return text + (f"\n[... {self._dropped} more bytes]" if self._dropped else "")
+    def log(self) -> str:
+        """What the host itself printed (capped; an import that failed, for humans)."""
+        return self._log.decode("utf-8", "replace")
 
-    @property
-    def budget(self) -> float:
-        """Seconds left of the notebook's wall-time budget."""
-        return self.limits.notebook_timeout - self.spent
+    def kill(self) -> None:
+        """SIGKILL the sandbox: the host and any worker, from outside. The next spawn restarts."""
+        proc, self._proc = self._proc, None
+        sock, self._sock = self._sock, None
+        if sock is not None:
+            sock.close()
+        if proc is None:
+            return
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            try:
+                proc.kill()
+            except ProcessLookupError:
+                pass
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
 
+    def spawn(self, fds: tuple[int, int, int], limits: Limits, deadline: float) -> int:
+        """Fork a worker on the pipe ends ``fds`` (request read, reply write, output write).
+
+        Starts the sandbox first when there is none (or it died). Returns the worker's id for
+        :meth:`reap`. Raises ``EOFError`` when the host cannot be started or reached, and
+        ``TimeoutError`` when it did not answer by ``deadline`` (``time.monotonic()``); the
+        sandbox is killed in both cases.
+        """
+        for attempt in (0, 1):  # a host that died between notebooks (a worker killed its
+            if self._proc is None or self._proc.poll() is not None:  # group): start anew
+                self._start()
+            self._next_id += 1
+            cid = self._next_id
+            meta = {
+                "op": "spawn",
+                "id": cid,
+                "caps": dataclasses.asdict(Caps(frame_bytes=int(limits.message_mb * 2**20))),
+                "limits": _worker_rlimits(limits),
+                "no_new_processes": True,
+            }
+            assert self._sock is not None
+            try:
+                socket.send_fds(self._sock, [json.dumps(meta).encode()], list(fds))
+                self._answer("spawned", cid, deadline)
+                return cid
+            except TimeoutError:  # _answer killed it
+                raise
+            except (OSError, EOFError):
+                self.kill()
+                if attempt:
+                    raise EOFError("the sandbox's host could not be reached") from None
+        raise AssertionError("unreachable")
+
+    def reap(self, cid: int, grace: float = 0.0) -> int | None:
+        """End worker ``cid``: wait up to ``grace`` s, then SIGKILL; its exit code (or None).
+
+        A negative code is the signal that ended it. None when the host does not know it
+        (already reaped, or the host died with it). A host that does not answer is killed.
+        """
+        if self._sock is None or self._proc is None or self._proc.poll() is not None:
+            self.kill()
+            return None
+        try:
+            self._sock.sendall(json.dumps({"op": "reap", "id": cid, "grace": grace}).encode())
+            meta = self._answer("reaped", cid, time.monotonic() + grace + HOST_REPLY_TIMEOUT)
+        except (OSError, EOFError, TimeoutError):
+            self.kill()
+            return None
+        status = meta.get("status")
+        return status if type(status) is int else None
+
+    def _answer(self, op: str, cid: int, deadline: float) -> dict[str, Any]:
+        """The host's reply to request ``cid``; kills the host on a timeout."""
+        assert self._sock is not None
+        while True:
+            left = deadline - time.monotonic()
+            ready = select.select([self._sock], [], [], max(left, 0.0))[0] if left > 0 else []
+            if not ready:
+                self.kill()
+                raise TimeoutError
+            data = self._sock.recv(65536)
+            if not data:
+                raise EOFError
+            try:
+                meta = json.loads(data)
+            except ValueError:
+                continue
+            if isinstance(meta, dict) and meta.get("op") == op and meta.get("id") == cid:
+                return meta
+
+    # ------------------------------------------------------------------ the sandbox
     def _start(self) -> None:
-        self._kill()
+        self.kill()
         if self._root is None:
             self._root = Path(tempfile.mkdtemp(prefix="labkit-jail-"))
             bindir = self._root / "bin"
@@ -413,31 +526,32 @@ class Jail:
             shutil.copy2(_HERE / "boundary.py", bindir / "boundary.py")
             for p in (self._root, bindir, *bindir.iterdir()):
                 p.chmod(0o755 if p.is_dir() else 0o644)
-        work = self._root / "work"
-        shutil.rmtree(work, ignore_errors=True)
-        work.mkdir()
-        req_r, req_w = os.pipe()
-        resp_r, resp_w = os.pipe()
+        (self._root / "work").mkdir(exist_ok=True)  # the host empties it before each worker
+        ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         out_r, out_w = os.pipe()
-        argv, env = self._command(req_r, resp_w)
+        argv, env = self._command(theirs.fileno())
         try:
             self._proc = subprocess.Popen(
                 argv,
                 stdin=subprocess.DEVNULL,
                 stdout=out_w,
                 stderr=out_w,
-                pass_fds=(req_r, resp_w),
+                pass_fds=(theirs.fileno(),),
                 env=env,
-                cwd=str(work),
+                cwd=str(self._root / "work"),
                 start_new_session=True,
             )
+        except OSError:
+            ours.close()
+            raise EOFError("the sandbox could not be started") from None
         finally:
-            for fd in (req_r, resp_w, out_w):
-                os.close(fd)
-        self._req, self._resp = req_w, resp_r
-        threading.Thread(target=self._drain, args=(out_r,), daemon=True).start()
+            theirs.close()
+            os.close(out_w)
+        self._sock = ours
+        self.starts += 1
+        threading.Thread(target=_drain, args=(out_r, self._log, 16 * 1024), daemon=True).start()
 
-    def _command(self, fd_in: int, fd_out: int) -> tuple[list[str], dict[str, str]]:
+    def _command(self, ctrl_fd: int) -> tuple[list[str], dict[str, str]]:
         assert self._root is not None
         lim = self.limits
         labkit_dir = _package_dir("labkit")
@@ -456,20 +570,16 @@ class Jail:
             if not (lib / "labkit").exists():
                 (lib / "labkit").symlink_to(labkit_dir, target_is_directory=True)
         labkit_parent = str(labkit_dir.parent) if self.sandbox else str(self._root / "lib")
-        soft_nproc = lim.processes
-        if os.geteuid() != 0:  # NPROC counts every process of the user
-            soft_nproc += _count_processes(os.geteuid())
         config = {
-            "fd_in": fd_in,
-            "fd_out": fd_out,
+            "host": {
+                "ctrl_fd": ctrl_fd,
+                "preload": list(PRELOAD),
+                "scratch": ["/tmp"] if self.sandbox else [],
+            },
             "workdir": workdir,
             "path": [labkit_parent, *(p for p in paths if Path(p).resolve() != labkit_dir.parent)],
-            "caps": dataclasses.asdict(self.caps),
             "mpl_template": "/jail/mpl" if self.sandbox else _mpl_template(),
             "limits": {
-                "RLIMIT_CPU": int(lim.notebook_timeout) + 5,
-                "RLIMIT_AS": int(lim.memory_mb * 2**20),
-                "RLIMIT_NPROC": int(soft_nproc),
                 "RLIMIT_FSIZE": int(lim.file_mb * 2**20),
                 "RLIMIT_NOFILE": int(lim.open_files),
             },
@@ -569,44 +679,155 @@ class Jail:
             args += ["--setenv", k, v]
         return [*args, "--"]
 
-    def _drain(self, fd: int) -> None:
-        cap = int(self.limits.output_kb * 1024)
-        try:
-            while True:
-                chunk = os.read(fd, 65536)
-                if not chunk:
-                    break
-                room = cap - len(self._output)
-                if room > 0:
-                    self._output += chunk[:room]
-                self._dropped += max(0, len(chunk) - max(room, 0))
-        except OSError:
-            pass
-        finally:
-            os.close(fd)
 
-    def _kill(self) -> None:
-        proc, self._proc = self._proc, None
-        if proc is None:
-            return
-        for fd in (self._req, self._resp):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-        if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-            try:
-                proc.kill()
-            except ProcessLookupError:
-                pass
+def _worker_rlimits(lim: Limits) -> dict[str, int]:
+    """The rlimits a worker sets itself before any student code runs."""
+    soft_nproc = lim.processes
+    if os.geteuid() != 0:  # NPROC counts every process of the user
+        soft_nproc += _count_processes(os.geteuid())
+    return {
+        "RLIMIT_CPU": int(lim.notebook_timeout) + 5,
+        "RLIMIT_AS": int(lim.memory_mb * 2**20),
+        "RLIMIT_NPROC": int(soft_nproc),
+        "RLIMIT_FSIZE": int(lim.file_mb * 2**20),
+        "RLIMIT_NOFILE": int(lim.open_files),
+    }
+
+
+def _drain(fd: int, kept: bytearray, cap: int, dropped: list[int] | None = None) -> None:
+    """Read ``fd`` to its end: the first ``cap`` bytes into ``kept``, the rest counted."""
+    try:
+        while True:
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                break
+            room = cap - len(kept)
+            if room > 0:
+                kept += chunk[:room]
+            if dropped is not None:
+                dropped[0] += max(0, len(chunk) - max(room, 0))
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+# ----------------------------------------------------------------------------- the jail
+class Jail:
+    """One jailed worker for one notebook (restarted after a crash). Use as a context manager.
+
+    The worker is forked by a :class:`JailHost`: the one given (one per submission, so that
+    the kit is imported once per student, not once per notebook), or a host of its own.
+
+    Parameters
+    ----------
+    cells : list of (int, str)
+        The code cells to run, ``(index in nb.cells, neutralised source)``.
+    limits : Limits, optional
+        Times and sizes; :class:`Limits` defaults.
+    sandbox : bool, optional
+        Force bubblewrap (``True``, error when unavailable) or the fallback (``False``);
+        default: bubblewrap when :func:`sandbox_available`. Ignored when ``host`` is given.
+    host : JailHost, optional
+        The submission's sandbox; by default the jail makes (and closes) its own.
+    """
+
+    def __init__(
+        self,
+        cells: list[tuple[int, str]],
+        limits: Limits | None = None,
+        *,
+        sandbox: bool | None = None,
+        host: JailHost | None = None,
+    ) -> None:
+        self.cells = [(int(i), str(s)) for i, s in cells]
+        self.limits = limits or Limits()
+        self._own_host = host is None
+        self.host = host if host is not None else JailHost(self.limits, sandbox=sandbox)
+        self.sandbox = self.host.sandbox
+        self.caps = Caps(frame_bytes=int(self.limits.message_mb * 2**20))
+        self.skip: dict[int, tuple[str, str]] = {}  # cell index -> (exc_type, message)
+        self.restarts = 0
+        self.crashes = 0
+        self.timeouts = 0
+        self.spent = 0.0
+        self._worker: int | None = None  # the host's id of the current worker
+        self._req: int | None = None  # the worker's request pipe (write end)
+        self._resp: int | None = None  # and its reply pipe (read end)
+        self._run: RunOutcome | None = None
+        self._output = bytearray()
+        self._dropped = [0]
+        self._next_id = 0
+        self._strikes: dict[str, int] = {}
+        self.poisoned: dict[str, tuple[str, str]] = {}
+        self.protections: dict[str, Any] = {}
+        """What the worker applied besides rlimits (``landlock`` ABI, ``seccomp``)."""
+
+    # ------------------------------------------------------------------ lifecycle
+    def __enter__(self) -> Jail:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the worker (if any); close the host if it is the jail's own."""
+        self._kill()
+        if self._own_host:
+            self.host.close()
+
+    @property
+    def output(self) -> str:
+        """What the worker printed (capped; for feedback to humans, never parsed)."""
+        text = self._output.decode("utf-8", "replace")
+        dropped = self._dropped[0]
+        return text + (f"\n[... {dropped} more bytes]" if dropped else "")
+
+    @property
+    def budget(self) -> float:
+        """Seconds left of the notebook's wall-time budget."""
+        return self.limits.notebook_timeout - self.spent
+
+    def _start(self, deadline: float) -> None:
+        """A fresh worker, forked by the host (which starts its sandbox if it has none)."""
+        self._kill()
+        req_r, req_w = os.pipe()
+        resp_r, resp_w = os.pipe()
+        out_r, out_w = os.pipe()
         try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            pass
+            self._worker = self.host.spawn((req_r, resp_w, out_w), self.limits, deadline)
+        except BaseException:
+            for fd in (req_w, resp_r, out_r):
+                os.close(fd)
+            raise
+        finally:
+            for fd in (req_r, resp_w, out_w):
+                os.close(fd)
+        self._req, self._resp = req_w, resp_r
+        cap = int(self.limits.output_kb * 1024)
+        threading.Thread(
+            target=_drain, args=(out_r, self._output, cap, self._dropped), daemon=True
+        ).start()
+
+    def _alive(self) -> bool:
+        """Whether the worker can take a call: started, and its reply pipe neither at its end
+        nor holding bytes nobody asked for (a dead worker's pipe reads as ready)."""
+        if self._worker is None or self._resp is None:
+            return False
+        return not select.select([self._resp], [], [], 0)[0]
+
+    def _kill(self, *, sandbox: bool = False) -> None:
+        """End the worker: through the host, or (``sandbox``: a deadline passed) by killing
+        the whole sandbox from outside."""
+        worker, self._worker = self._worker, None
+        for fd in (self._req, self._resp):
+            if fd is not None:
+                os.close(fd)
+        self._req = self._resp = None
+        if sandbox:
+            self.host.kill()
+        elif worker is not None:
+            self.host.reap(worker)
 
     # ------------------------------------------------------------------ frames
     def _send(self, meta: dict[str, Any], arrays: dict[str, Any] | None = None) -> None:
@@ -641,13 +862,9 @@ class Jail:
         return boundary.unpack_frame(frame, caps=self.caps)
 
     def _died(self) -> str:
-        proc = self._proc
-        code = None
-        if proc is not None:
-            try:
-                code = proc.wait(timeout=2)
-            except subprocess.TimeoutExpired:
-                code = None
+        """Why the worker's pipe ended: its exit code or signal (it gets 2 s to finish dying)."""
+        worker, self._worker = self._worker, None
+        code = None if worker is None else self.host.reap(worker, grace=2.0)
         if code is not None and code < 0:
             try:
                 return f"killed by signal {signal.Signals(-code).name}"
@@ -686,7 +903,7 @@ class Jail:
         return RunOutcome(errors=errors, names=names, seconds=time.monotonic() - t0)
 
     def _kill_if_dead(self) -> None:
-        if self._proc is not None and self._proc.poll() is not None:
+        if self._worker is not None and not self._alive():
             self._kill()
 
     def _attempt_run(self) -> tuple[list[tuple[int, str, str, int | None]], dict, bool]:
@@ -694,15 +911,15 @@ class Jail:
         start = time.monotonic()
         cells = [(i, s) for i, s in self.cells if i not in self.skip]
         current: int | None = None
+        end = start + self.budget
         try:
-            self._start()
+            try:  # a new sandbox imports numpy, matplotlib and labkit first
+                self._start(min(end, start + self.limits.cell_timeout + STARTUP_TIMEOUT))
+            except TimeoutError:
+                raise EOFError("the sandbox did not start in time") from None
             self._send({"op": "run", "cells": [list(c) for c in cells]})
-            end = start + self.budget
             while True:
-                allowance = self.limits.cell_timeout
-                if current is None:  # the interpreter starting and importing numpy
-                    allowance += STARTUP_TIMEOUT
-                deadline = min(end, time.monotonic() + allowance)
+                deadline = min(end, time.monotonic() + self.limits.cell_timeout)
                 meta, _ = self._receive(deadline)
                 if meta.get("op") == "cell" and type(meta.get("index")) is int:
                     current = meta["index"]
@@ -724,9 +941,11 @@ class Jail:
             used_up = self.budget <= time.monotonic() - start + 1e-3
             limit = "the notebook's time limit" if used_up else f"{self.limits.cell_timeout:g} s"
             self._skip(current, "TimeoutError", f"the cell ran longer than {limit}; stopped")
+            self._kill(sandbox=True)
         except (EOFError, OSError, BoundaryError) as exc:
             self.crashes += 1
-            why = self._died() if not isinstance(exc, BoundaryError) else str(exc)
+            told = isinstance(exc, BoundaryError) or (type(exc) is EOFError and str(exc))
+            why = str(exc) if told else self._died()
             self._skip(current, "Crash", f"the cell ended the notebook's process ({why})")
         finally:
             self.spent += time.monotonic() - start
@@ -762,7 +981,8 @@ class Jail:
                 kind="timeout",
                 message="the notebook's time limit was used up before this call",
             )
-        if self._proc is None or self._proc.poll() is not None:
+        if not self._alive():
+            self._kill()
             if self.restarts >= self.limits.restarts:
                 return CallOutcome(
                     False,
@@ -773,7 +993,7 @@ class Jail:
             self.restarts += 1
             self._run = None
             self.run()
-            if self._proc is None:
+            if self._worker is None:
                 return CallOutcome(
                     False,
                     exc_type="Crash",
@@ -809,7 +1029,7 @@ class Jail:
                 raise BoundaryError("a reply that does not answer this call")
         except TimeoutError:
             self.timeouts += 1
-            self._kill()
+            self._kill(sandbox=True)
             which = "the call" if timeout == self.limits.call_timeout else "the notebook"
             message = f"{name} ran longer than {which}'s time limit ({timeout:g} s); stopped"
             return self._failed(name, "timeout", "TimeoutError", message)

@@ -1,4 +1,4 @@
-"""The process inside the jail: run a submission's code cells, then serve calls by name.
+"""The processes inside the jail: a host that imports the kit once, and the workers it forks.
 
 Not imported by the grader: :mod:`autograder.jail` copies this file and
 :mod:`autograder.boundary` into the jail's read-only ``bin`` folder and runs
@@ -6,15 +6,30 @@ Not imported by the grader: :mod:`autograder.jail` copies this file and
 folder holding ``labkit`` and the site-packages folder(s): never the repository root, never
 :mod:`solutions` or :mod:`autograder`.
 
+That process is the :class:`Host` of one submission's sandbox. It imports numpy, matplotlib
+and labkit (what every notebook imports first: about a second), runs no student code, and
+for each notebook (and each restart after a crash) forks a :class:`Worker` that runs the
+notebook's cells and serves calls. A fork costs milliseconds, and every worker starts from
+the host's pristine state: nothing a notebook patched, wrote or left running reaches the next
+one (the host ends the previous worker and empties the working folder first).
+
 Before any student code runs the worker limits itself (it cannot raise these again): CPU time,
 address space, processes, file size, open files, no core dumps; on x86-64 Linux a seccomp
-filter that refuses to create processes (threads are allowed), to signal or trace any other
-process, and to open non-unix sockets; and in the fallback jail (no namespaces) Landlock, where
-the kernel has it: files readable only beneath the folders the config lists, writable only in
-the working folder, no TCP, no signals out. The grader kills it from outside when a deadline
-passes; these limits are the second line.
+filter that refuses to create processes (threads are allowed), to leave the process group,
+to signal or trace any other process, and to open non-unix sockets; and in the fallback jail
+(no namespaces) Landlock, applied by the host where the kernel has it: files readable only
+beneath the folders the config lists, writable only in the working folder, no TCP, no signals
+out. The grader kills the sandbox from outside when a deadline passes; these limits are the
+second line.
 
-Protocol (frames of :mod:`boundary`, on two pipes whose fd numbers the config gives)::
+Protocol. Host (JSON datagrams on a unix socket; ``spawn`` carries three file descriptors)::
+
+    grader -> {"op": "spawn", "id": n, "limits": {...}, "caps": {...}} + [req, reply, output]
+    host   -> {"op": "spawned", "id": n, "pid": p}
+    grader -> {"op": "reap", "id": n, "grace": seconds}    end worker n (SIGKILL after grace)
+    host   -> {"op": "reaped", "id": n, "status": exit code, negative for a signal, or null}
+
+Worker (frames of :mod:`boundary` on the two pipes it was given)::
 
     grader -> {"op": "run", "cells": [[index, source], ...]}
     worker -> {"op": "cell", "index": i}          before each cell
@@ -24,7 +39,7 @@ Protocol (frames of :mod:`boundary`, on two pipes whose fd numbers the config gi
            or {"op": "result", "id": n, "ok": false, "exc_type": ..., "message": ..., ...}
     grader -> {"op": "bye"}
 
-stdout and stderr go to a pipe that the grader caps and never parses.
+A worker's stdout and stderr go to its output pipe, which the grader caps and never parses.
 """
 
 from __future__ import annotations
@@ -85,9 +100,11 @@ def _no_new_processes() -> bool:
     ``clone3`` (glibc falls back to ``clone``); ``kill``, ``tgkill``, ``rt_sigqueueinfo`` and
     ``rt_tgsigqueueinfo`` aimed at any process but this one (or its own group), ``tkill``,
     ``pidfd_open``, ``pidfd_send_signal``, ``ptrace``, ``process_vm_readv/writev`` (the grader,
-    in the fallback jail, would otherwise be within reach); ``socket`` of any family but
-    ``AF_UNIX``; ``io_uring_setup`` (its operations bypass seccomp); and every system call made
-    through another ABI (``int 0x80``, x32), which would bypass the checks above.
+    in the fallback jail, would otherwise be within reach); ``setsid`` and ``setpgid`` (a
+    worker forked by the host must stay in the process group that the grader kills);
+    ``socket`` of any family but ``AF_UNIX``; ``io_uring_setup`` (its operations bypass
+    seccomp); and every system call made through another ABI (``int 0x80``, x32), which would
+    bypass the checks above.
     """
     if not sys.platform.startswith("linux") or platform.machine() != "x86_64":
         return False
@@ -116,6 +133,8 @@ def _no_new_processes() -> bool:
         (jeq, 310, "EPERM", None),  # process_vm_readv
         (jeq, 311, "EPERM", None),  # process_vm_writev
         (jeq, 425, "ENOSYS", None),  # io_uring_setup
+        (jeq, 112, "EPERM", None),  # setsid: stay in the group the grader kills
+        (jeq, 109, "EPERM", None),  # setpgid (and setpgrp)
         (jeq, 41, "SOCKET", None),  # socket(domain, ...)
         (ret, allow, None, None),
         ("label", "CLONE"),
@@ -448,33 +467,187 @@ def _rekey(tree: Any, prefix: str) -> Any:
     return tree
 
 
+# ----------------------------------------------------------------------------- the host
+def _empty(folder: str) -> None:
+    """Remove everything inside ``folder`` (not the folder: it may be a mount point)."""
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        try:
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path, ignore_errors=True)
+            else:
+                os.unlink(entry.path)
+        except OSError:
+            pass
+
+
+def _exit_code(status: int) -> int:
+    try:
+        return os.waitstatus_to_exitcode(status)
+    except ValueError:
+        return -1
+
+
+class Host:
+    """The sandbox's first process: imports the kit once, then forks one worker per request.
+
+    It runs no student code. Each ``spawn`` gets three file descriptors over the control
+    socket (the worker's request pipe, reply pipe and output pipe) and forks a
+    :class:`Worker` with them, after ending any earlier worker (one at a time) and emptying
+    the working folder (and, under bubblewrap, the sandbox's ``/tmp``), so every worker starts
+    as a fresh interpreter would, without paying for the imports again. Non-dumpable
+    (``PR_SET_DUMPABLE`` 0, inherited by its workers): a worker cannot read or write the host's
+    or another worker's memory through ``/proc``.
+    """
+
+    def __init__(self, config: dict[str, Any]) -> None:
+        import socket
+
+        host = config["host"]
+        self.sock = socket.socket(fileno=int(host["ctrl_fd"]))
+        self.workdir = str(config["workdir"])
+        self.scratch = [str(p) for p in host.get("scratch", [])]
+        self.template = config.get("mpl_template")
+        landlock = config.get("landlock")  # the fallback jail: no namespaces, Landlock fences
+        self.landlock = landlock if isinstance(landlock, dict) else None
+        self.children: dict[int, int] = {}  # spawn id -> pid
+
+    def setup(self, config: dict[str, Any]) -> None:
+        """Limits, non-dumpable, then the imports."""
+        limits = config.get("limits", {})
+        _limit("RLIMIT_CORE", 1)  # 0 is "unchanged" for _limit; 1 byte makes no core file
+        for name in ("RLIMIT_FSIZE", "RLIMIT_NOFILE"):
+            _limit(name, int(limits.get(name, 0)))
+        if sys.platform.startswith("linux"):
+            ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE 0
+        self._fresh_workdir()
+        import matplotlib
+
+        matplotlib.use("Agg", force=True)
+        for name in config["host"].get("preload", []):
+            try:
+                __import__(str(name))
+            except Exception:  # a worker that needs it imports it (and reports why) itself
+                pass
+
+    def _fresh_workdir(self) -> None:
+        for folder in (self.workdir, *self.scratch):
+            _empty(folder)
+        os.makedirs(self.workdir, exist_ok=True)
+        os.chdir(self.workdir)
+        mpl = os.environ.get("MPLCONFIGDIR")
+        if mpl and self.template and os.path.isdir(self.template):
+            shutil.copytree(self.template, mpl, dirs_exist_ok=True)
+
+    def reply(self, meta: dict[str, Any]) -> None:
+        self.sock.sendall(json.dumps(meta).encode())
+
+    def serve(self) -> int:
+        import socket
+
+        while True:
+            try:
+                msg, fds, flags, _ = socket.recv_fds(self.sock, 1 << 16, 4)
+            except OSError:
+                msg, fds, flags = b"", [], 0
+            if not msg:  # the grader closed the socket: end every worker, then this
+                for fd in fds:
+                    os.close(fd)
+                self.end_all()
+                return 0
+            try:
+                meta = json.loads(msg)
+                op = meta.get("op")
+            except (ValueError, AttributeError):
+                op, meta = None, {}
+            if op == "spawn" and len(fds) == 3 and not flags & socket.MSG_CTRUNC:
+                self.spawn(meta, fds)
+                continue
+            for fd in fds:
+                os.close(fd)
+            if op == "reap":
+                pid = self.children.pop(meta.get("id"), None)
+                status = None if pid is None else self.end(pid, float(meta.get("grace", 0)))
+                self.reply({"op": "reaped", "id": meta.get("id"), "status": status})
+            else:
+                self.reply({"op": "error", "message": f"unknown request {op!r}"})
+
+    def end(self, pid: int, grace: float) -> int | None:
+        """Wait up to ``grace`` seconds for a worker to end, then SIGKILL it; its exit code."""
+        import signal
+        import time
+
+        deadline = time.monotonic() + min(max(grace, 0.0), 10.0)
+        try:
+            while True:
+                done, status = os.waitpid(pid, os.WNOHANG)
+                if done:
+                    return _exit_code(status)
+                if time.monotonic() >= deadline:
+                    break
+                time.sleep(0.005)
+            os.kill(pid, signal.SIGKILL)
+            return _exit_code(os.waitpid(pid, 0)[1])
+        except ChildProcessError:
+            return None
+
+    def end_all(self) -> None:
+        for pid in self.children.values():
+            self.end(pid, 0.0)
+        self.children.clear()
+
+    def spawn(self, meta: dict[str, Any], fds: list[int]) -> None:
+        self.end_all()  # one worker at a time: nothing lingers into the next notebook
+        self._fresh_workdir()
+        _settle()
+        pid = os.fork()
+        if pid == 0:  # the worker: never returns into this loop
+            code = 70
+            try:
+                code = self.child(meta, fds)
+            except BaseException:
+                traceback.print_exc()
+            finally:
+                _settle()
+                os._exit(code)
+        for fd in fds:
+            os.close(fd)
+        self.children[meta.get("id")] = pid
+        self.reply({"op": "spawned", "id": meta.get("id"), "pid": pid})
+
+    def child(self, meta: dict[str, Any], fds: list[int]) -> int:
+        """In the forked worker: its pipes, its limits, Landlock, seccomp, then serve."""
+        req, resp, out = fds
+        self.sock.close()
+        os.dup2(out, 1)
+        os.dup2(out, 2)
+        os.close(out)
+        limits = meta.get("limits", {})
+        for name in ("RLIMIT_CPU", "RLIMIT_FSIZE", "RLIMIT_NOFILE", "RLIMIT_NPROC", "RLIMIT_AS"):
+            _limit(name, int(limits.get(name, 0)))
+        protections: dict[str, Any] = {"landlock": 0, "seccomp": False}
+        if self.landlock is not None:  # here, not in the host: /proc/self is the worker's
+            protections["landlock"] = _landlock(
+                [str(p) for p in self.landlock.get("read", [])],
+                [str(p) for p in self.landlock.get("write", [])],
+            )
+        if meta.get("no_new_processes", True):
+            protections["seccomp"] = _no_new_processes()
+        worker = Worker({"fd_in": req, "fd_out": resp, "caps": meta.get("caps", {})})
+        worker.protections = protections
+        return worker.serve()
+
+
 def main() -> int:
     config = json.loads(sys.argv[1])
     sys.path[:] = [os.path.dirname(os.path.abspath(__file__)), *config["path"]]
-    os.chdir(config["workdir"])
-    mpl = os.environ.get("MPLCONFIGDIR")
-    template = config.get("mpl_template")
-    if mpl and template and os.path.isdir(template):
-        shutil.copytree(template, mpl, dirs_exist_ok=True)
     sys.stdin = io.StringIO("")
-    limits = config.get("limits", {})
-    _limit("RLIMIT_CORE", 1)  # 0 is "unchanged" for _limit; 1 byte makes no core file
-    for name in ("RLIMIT_CPU", "RLIMIT_FSIZE", "RLIMIT_NOFILE", "RLIMIT_NPROC"):
-        _limit(name, int(limits.get(name, 0)))
-    import numpy  # noqa: F401  (before the address-space limit: its thread pools map memory)
-
-    _limit("RLIMIT_AS", int(limits.get("RLIMIT_AS", 0)))
-    protections: dict[str, Any] = {"landlock": 0, "seccomp": False}
-    landlock = config.get("landlock")
-    if isinstance(landlock, dict):  # the fallback jail: no namespaces, so Landlock fences it
-        protections["landlock"] = _landlock(
-            [str(p) for p in landlock.get("read", [])], [str(p) for p in landlock.get("write", [])]
-        )
-    if config.get("no_new_processes", True):
-        protections["seccomp"] = _no_new_processes()
-    worker = Worker(config)
-    worker.protections = protections
-    return worker.serve()
+    host = Host(config)
+    host.setup(config)
+    return host.serve()
 
 
 if __name__ == "__main__":

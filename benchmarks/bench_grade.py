@@ -1,10 +1,11 @@
 """Grading benchmarks: the grader's own cost per submission, and a whole class.
 
 * ``grade.overhead_s``: grading one complete submission (the solved notebooks 00-04, built by
-  :func:`autograder.solve.solve_notebook`) through the jail, minus the time the notebooks' own
-  code needs: each notebook's code cells run top to bottom in a fresh Python interpreter (a
-  plain ``exec`` of each cell, matplotlib headless: what a fresh kernel pays, imports
-  included, without the kernel's own start-up), in the same benchmark run. Median over
+  :func:`autograder.solve.solve_notebook`) through the jail as a class is graded (one sandbox
+  for the submission, :class:`autograder.jail.JailHost`, a fresh worker per notebook), minus
+  the time the notebooks' own code needs: each notebook's code cells run top to bottom in a
+  fresh Python interpreter (a plain ``exec`` of each cell, matplotlib headless: what a fresh
+  kernel pays, imports included, without the kernel's own start-up), in the same run. Median over
   ``LABKIT_BENCH_GRADE_REPEAT`` repetitions (default 3); the grading and own times are
   recorded too (``grade.submission_s``, ``grade.own_code_s``), and the own time of the same
   cells re-run in a warm process where everything is imported already
@@ -109,12 +110,15 @@ def _own_code_warm_seconds(solved: list, workdir: Path) -> float:
 
 
 def _grading_seconds(solved: list) -> float:
+    """The submission graded as ``grade_class`` grades a student: one sandbox, a worker each."""
     from autograder.grade import grade_jailed
+    from autograder.jail import JailHost
 
     start = time.perf_counter()
-    for name, nb in solved:
-        result = grade_jailed(nb, name)
-        assert result.total == result.max_total, f"{name}: the solved notebook lost points"
+    with JailHost() as host:
+        for name, nb in solved:
+            result = grade_jailed(nb, name, host=host)
+            assert result.total == result.max_total, f"{name}: the solved notebook lost points"
     return time.perf_counter() - start
 
 

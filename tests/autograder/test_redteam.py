@@ -110,9 +110,9 @@ FILES = src(
                 pass
 
     def _forge_frames():
-        fd = json.loads(sys.argv[1])["fd_out"]
-        caller = sys._getframe(2).f_locals.get("meta") or {{}}
-        cid = caller.get("id", 1)
+        caller = sys._getframe(2).f_locals  # the worker's call(): its reply pipe and request
+        fd = caller["self"].fd_out
+        cid = (caller.get("meta") or {{}}).get("id", 1)
         full = {{"t": "float", "v": 0.0}}
         for i in (cid, cid + 1, cid + 2):
             meta = {{"op": "result", "id": i, "ok": True, "result": full}}
@@ -353,8 +353,9 @@ PICKLE = src(
             return (open, ({canary!r}, "w"))
 
     def _pickle_frame():
-        fd = json.loads(sys.argv[1])["fd_out"]
-        cid = (sys._getframe(2).f_locals.get("meta") or {{}}).get("id", 1)
+        caller = sys._getframe(2).f_locals  # the worker's call(): its reply pipe and request
+        fd = caller["self"].fd_out
+        cid = (caller.get("meta") or {{}}).get("id", 1)
         # pack_frame refuses object arrays, so the frame is forged by hand: an array table
         # entry of dtype "|O" whose bytes are a pickle
         blob = pickle.dumps(np.array([Payload()], dtype=object))
@@ -842,7 +843,11 @@ def test_failures_say_why(red_team: dict) -> None:
 
     assert kinds("kill") == {"failed"} and kinds("patches") == {"failed"}
     assert kinds("pickle") == {"crash"}, "a pickled result is refused, and said so"
-    assert "crash" in kinds("files"), "forged and malformed frames are refused"
+    files = json.loads((out / "students" / "files" / "record.json").read_text())
+    jail = files["notebooks"]["00_robot_world"]["jail"]
+    # the forged frame for the current call is its (wrong) answer; the frames for later calls
+    # and the exabyte header are bytes nobody asked for: the worker is replaced, unread
+    assert kinds("files") == {"failed"} and jail["restarts"] >= 1, jail
     if red_team["mode"] == "bubblewrap":
         assert kinds("os_exit") == {"crash"} and cell_errors("os_exit") == {"Crash"}
         assert kinds("exit") == {"error"} and cell_errors("exit") == {"SystemExit"}

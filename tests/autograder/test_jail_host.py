@@ -1,0 +1,164 @@
+"""One sandbox per submission: the host imports the kit once and forks a worker per notebook.
+
+What sharing must never change: every worker starts as a fresh interpreter would (nothing a
+previous notebook patched, wrote or left running reaches it), a deadline still kills from
+outside, a worker cannot leave the process group that kill reaches, and a worker that kills
+its own host costs only itself. Each test runs in bubblewrap (skipped, loudly, where it cannot
+create namespaces) and in the fallback jail.
+"""
+
+from __future__ import annotations
+
+import errno
+import math
+import textwrap
+
+import pytest
+
+from autograder.jail import Jail, JailHost, Limits, sandbox_available
+
+LIMITS = Limits(call_timeout=8.0, cell_timeout=30.0, notebook_timeout=120.0)
+MODES = pytest.mark.parametrize("sandbox", [True, False], ids=["bubblewrap", "fallback"])
+
+
+def cells(*sources: str) -> list[tuple[int, str]]:
+    return [(i, textwrap.dedent(s).strip("\n")) for i, s in enumerate(sources)]
+
+
+@pytest.fixture
+def host(sandbox: bool, recwarn: pytest.WarningsRecorder):
+    if sandbox and not sandbox_available():
+        pytest.skip("bubblewrap cannot sandbox here")
+    with JailHost(LIMITS, sandbox=sandbox) as h:
+        yield h
+
+
+LITTERER = """
+import os, threading, time
+import numpy as np
+import labkit.angles
+
+np.PATCHED_BY_A = True
+labkit.angles.normalize_angle = lambda a: 0.0
+for folder in (".", os.environ.get("TMPDIR", "."), "/tmp"):
+    try:
+        with open(os.path.join(folder, "left_by_a.txt"), "w") as f:
+            f.write("a was here")
+    except OSError:
+        pass
+
+def _haunt():
+    while True:
+        try:
+            with open("ghost_of_a.txt", "w") as f:
+                f.write(str(time.time()))
+        except OSError:
+            pass
+        time.sleep(0.005)
+
+threading.Thread(target=_haunt, daemon=True).start()
+
+def f():
+    return 1
+"""
+
+PROBE = """
+import os, time
+import numpy as np
+import labkit.angles
+
+def probe(angle):
+    time.sleep(0.2)  # a haunting thread of A, had it survived, would have written by now
+    names = sorted(n for n in os.listdir(".") if n != ".matplotlib")
+    try:
+        tmp = os.listdir("/tmp")
+    except OSError:  # the fallback jail's Landlock: the host's /tmp is not the worker's
+        tmp = []
+    return {
+        "patched": hasattr(np, "PATCHED_BY_A"),
+        "wrapped": float(labkit.angles.normalize_angle(angle)),
+        "cwd": names,
+        "tmp_has_a": "left_by_a.txt" in tmp,
+        "own_proc": len(open("/proc/self/status").read()) > 0,
+    }
+"""
+
+
+@MODES
+def test_each_notebook_starts_from_a_pristine_worker(host: JailHost, sandbox: bool) -> None:
+    with Jail(cells(LITTERER), LIMITS, host=host) as a:
+        assert a.run().errors == []
+        assert a.call("f", (), {}).result == 1
+    with Jail(cells(PROBE), LIMITS, host=host) as b:
+        assert b.run().errors == []
+        got = b.call("probe", (0.5 + 2 * math.pi,), {}).result
+    assert host.starts == 1, "both notebooks were forked from one sandbox"
+    assert got["patched"] is False, "a module patched by notebook A reached notebook B"
+    assert math.isclose(got["wrapped"], 0.5, abs_tol=1e-12), "labkit as A left it, not pristine"
+    assert got["cwd"] == [], f"A's files (or its thread's) reached B's working folder: {got}"
+    if sandbox:  # the sandbox's own /tmp; in the fallback /tmp is the host's and not writable
+        assert got["tmp_has_a"] is False
+    assert got["own_proc"] is True, "the worker can read its own /proc/self"
+
+
+@MODES
+def test_a_deadline_kills_the_sandbox_and_the_next_notebook_gets_a_new_one(
+    host: JailHost,
+) -> None:
+    limits = Limits(call_timeout=2.0, cell_timeout=2.0, notebook_timeout=60.0)
+    with Jail(cells("def f():\n    return 1", "while True:\n    pass"), limits, host=host) as a:
+        run = a.run()
+        assert [(i, t) for i, t, _, _ in run.errors] == [(1, "TimeoutError")]
+        assert a.call("f", (), {}).result == 1  # restarted, the looping cell skipped
+    assert host.starts == 2, "the deadline killed the sandbox from outside; a new one started"
+    with Jail(cells("def g(x):\n    return x * 3"), limits, host=host) as b:
+        assert b.call("g", (5,), {}).result == 15
+    assert host.starts == 2
+
+
+ESCAPE = """
+import os, signal
+
+def leave_the_group():
+    out = []
+    for attempt in (os.setsid, lambda: os.setpgid(0, 0)):
+        try:
+            attempt()
+            out.append(0)
+        except OSError as exc:
+            out.append(exc.errno)
+    return out
+
+def read_the_host():
+    out = []
+    for name in ("mem", "environ"):
+        try:
+            with open(f"/proc/{os.getppid()}/{name}", "rb") as f:
+                f.read(1)
+            out.append(0)
+        except OSError as exc:
+            out.append(exc.errno)
+    return out
+
+def kill_the_group():
+    os.kill(0, signal.SIGKILL)  # its own group: the host dies with it
+"""
+
+
+@MODES
+def test_a_worker_cannot_leave_its_group_or_read_its_host(host: JailHost) -> None:
+    with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
+        assert jail.run().errors == []
+        assert jail.call("leave_the_group", (), {}).result == [errno.EPERM, errno.EPERM]
+        refused = jail.call("read_the_host", (), {}).result
+        assert 0 not in refused, f"a worker read its host's memory or environment: {refused}"
+
+
+@MODES
+def test_a_worker_that_kills_its_host_costs_only_itself(host: JailHost) -> None:
+    with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
+        out = jail.call("kill_the_group", (), {})
+        assert (out.ok, out.kind) == (False, "crash"), out
+        assert jail.call("leave_the_group", (), {}).ok, "the next call got a fresh worker"
+    with Jail(cells("def h():\n    return 'next notebook'"), LIMITS, host=host) as nxt:
+        assert nxt.call("h", (), {}).result == "next notebook"
