@@ -97,7 +97,7 @@ _ENV_KEEP = ("LANG", "LC_ALL", "TZ")
 POISON_AFTER = 2
 """Crashes or timeouts after which a function is not called again (its later calls fail)."""
 STARTUP_TIMEOUT = 60.0
-"""Seconds a worker may take to start, on top of the first cell's limit (a loaded machine)."""
+"""Seconds a sandbox may take to start and import the kit, on top of the first cell's limit."""
 
 
 class JailWarning(UserWarning):
@@ -431,11 +431,11 @@ class JailHost:
             sock.close()
         if proc is None:
             return
+        try:  # first, even if the host is dead: its group lives on while a worker does
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
         if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
             try:
                 proc.kill()
             except ProcessLookupError:
@@ -512,6 +512,8 @@ class JailHost:
                 meta = json.loads(data)
             except ValueError:
                 continue
+            if isinstance(meta, dict) and meta.get("op") == "error":
+                raise EOFError(f"the sandbox's host refused a request: {meta.get('message')}")
             if isinstance(meta, dict) and meta.get("op") == op and meta.get("id") == cid:
                 return meta
 
@@ -543,6 +545,7 @@ class JailHost:
             )
         except OSError:
             ours.close()
+            os.close(out_r)
             raise EOFError("the sandbox could not be started") from None
         finally:
             theirs.close()
@@ -574,7 +577,7 @@ class JailHost:
             "host": {
                 "ctrl_fd": ctrl_fd,
                 "preload": list(PRELOAD),
-                "scratch": ["/tmp"] if self.sandbox else [],
+                "scratch": ["/tmp", "/dev/shm"] if self.sandbox else [],
             },
             "workdir": workdir,
             "path": [labkit_parent, *(p for p in paths if Path(p).resolve() != labkit_dir.parent)],
@@ -657,6 +660,10 @@ class JailHost:
             ):
                 args += ["--tmpfs", str(where)]
         args += ["--proc", "/proc", "--dev", "/dev"]
+        # /dev/shm of the same size as the working folder (not half the RAM, as the /dev tmpfs
+        # would give it), emptied with it between workers; /dev itself read-only
+        args += ["--size", str(int(self.limits.tmp_mb * 2**20)), "--tmpfs", "/dev/shm"]
+        args += ["--remount-ro", "/dev"]
         args += ["--size", str(int(self.limits.tmp_mb * 2**20)), "--tmpfs", "/jail/work"]
         args += ["--ro-bind", str(self._root / "bin"), "/jail/bin"]
         template = _mpl_template()
@@ -803,6 +810,7 @@ class Jail:
         finally:
             for fd in (req_r, resp_w, out_w):
                 os.close(fd)
+        os.set_blocking(req_w, False)  # see _send
         self._req, self._resp = req_w, resp_r
         cap = int(self.limits.output_kb * 1024)
         threading.Thread(
@@ -830,11 +838,19 @@ class Jail:
             self.host.reap(worker)
 
     # ------------------------------------------------------------------ frames
-    def _send(self, meta: dict[str, Any], arrays: dict[str, Any] | None = None) -> None:
-        data = boundary.pack_frame(meta, arrays or {}, caps=self.caps)
+    def _send(self, meta: dict[str, Any], arrays: dict[str, Any], deadline: float) -> None:
+        """Write a frame to the request pipe (non-blocking: a stopped worker that reads
+        nothing makes this a timeout, never a hang)."""
+        data = boundary.pack_frame(meta, arrays, caps=self.caps)
         view = memoryview(data)
         while view:
-            n = os.write(self._req, view)
+            try:
+                n = os.write(self._req, view)
+            except BlockingIOError:
+                left = deadline - time.monotonic()
+                if left <= 0 or not select.select([], [self._req], [], left)[1]:
+                    raise TimeoutError from None
+                continue
             view = view[n:]
 
     def _read_into(self, view: memoryview, deadline: float) -> None:
@@ -908,16 +924,26 @@ class Jail:
 
     def _attempt_run(self) -> tuple[list[tuple[int, str, str, int | None]], dict, bool]:
         """One worker start and run of the cells; ``finished`` False if it had to be stopped."""
-        start = time.monotonic()
         cells = [(i, s) for i, s in self.cells if i not in self.skip]
         current: int | None = None
+        try:  # a new sandbox imports numpy, matplotlib and labkit first: not the notebook's time
+            self._start(time.monotonic() + self.limits.cell_timeout + STARTUP_TIMEOUT)
+        except TimeoutError:
+            self.timeouts += 1
+            limit = self.limits.cell_timeout + STARTUP_TIMEOUT
+            self._skip(None, "TimeoutError", f"the sandbox did not start within {limit:g} s")
+            self._kill(sandbox=True)
+            return [], {}, False
+        except (EOFError, OSError) as exc:
+            self.crashes += 1
+            self._skip(None, "Crash", f"the sandbox could not be started ({exc})")
+            self._kill(sandbox=True)
+            return [], {}, False
+        start = time.monotonic()
         end = start + self.budget
         try:
-            try:  # a new sandbox imports numpy, matplotlib and labkit first
-                self._start(min(end, start + self.limits.cell_timeout + STARTUP_TIMEOUT))
-            except TimeoutError:
-                raise EOFError("the sandbox did not start in time") from None
-            self._send({"op": "run", "cells": [list(c) for c in cells]})
+            run = {"op": "run", "cells": [list(c) for c in cells]}
+            self._send(run, {}, min(end, start + self.limits.cell_timeout))
             while True:
                 deadline = min(end, time.monotonic() + self.limits.cell_timeout)
                 meta, _ = self._receive(deadline)
@@ -1023,7 +1049,7 @@ class Jail:
         start = time.monotonic()
         timeout = min(self.limits.call_timeout, self.budget)
         try:
-            self._send(meta, arrays)
+            self._send(meta, arrays, start + timeout)
             reply, got = self._receive(start + timeout)
             if reply.get("op") != "result" or reply.get("id") != cid:
                 raise BoundaryError("a reply that does not answer this call")

@@ -98,11 +98,15 @@ def _no_new_processes() -> bool:
 
     Refused: ``fork``, ``vfork``, ``clone`` without ``CLONE_THREAD`` (threads are fine) and
     ``clone3`` (glibc falls back to ``clone``); ``kill``, ``tgkill``, ``rt_sigqueueinfo`` and
-    ``rt_tgsigqueueinfo`` aimed at any process but this one (or its own group), ``tkill``,
+    ``rt_tgsigqueueinfo`` aimed at any process but this one (not even its own group, which
+    holds its host), ``tkill``,
     ``pidfd_open``, ``pidfd_send_signal``, ``ptrace``, ``process_vm_readv/writev`` (the grader,
     in the fallback jail, would otherwise be within reach); ``setsid`` and ``setpgid`` (a
     worker forked by the host must stay in the process group that the grader kills);
-    ``socket`` of any family but ``AF_UNIX``; ``io_uring_setup`` (its operations bypass
+    ``prctl(PR_SET_PDEATHSIG)`` (it must die with its host); System V shared memory,
+    semaphores and message queues and POSIX message queues (``shmget``, ``semget``,
+    ``msgget``, ``mq_open``: they outlive the process, outside its limits); ``socket`` of any
+    family but ``AF_UNIX``; ``io_uring_setup`` (its operations bypass
     seccomp); and every system call made through another ABI (``int 0x80``, x32), which would
     bypass the checks above.
     """
@@ -135,6 +139,11 @@ def _no_new_processes() -> bool:
         (jeq, 425, "ENOSYS", None),  # io_uring_setup
         (jeq, 112, "EPERM", None),  # setsid: stay in the group the grader kills
         (jeq, 109, "EPERM", None),  # setpgid (and setpgrp)
+        (jeq, 157, "PRCTL", None),  # prctl(option, ...)
+        (jeq, 29, "EPERM", None),  # shmget: System V IPC outlives the process
+        (jeq, 64, "EPERM", None),  # semget
+        (jeq, 68, "EPERM", None),  # msgget
+        (jeq, 240, "EPERM", None),  # mq_open
         (jeq, 41, "SOCKET", None),  # socket(domain, ...)
         (ret, allow, None, None),
         ("label", "CLONE"),
@@ -142,9 +151,10 @@ def _no_new_processes() -> bool:
         (jset, 0x00010000, "ALLOW", "EAGAIN"),  # CLONE_THREAD: a thread is fine
         ("label", "PID"),
         (ld, 16, None, None),  # args[0], low word: the kernel reads a pid_t
-        (jeq, me, "ALLOW", None),
-        (jeq, 0, "ALLOW", None),  # kill(0, sig): its own process group
-        (jeq, (-me) & 0xFFFFFFFF, "ALLOW", "EPERM"),  # kill(-pgid): its own group
+        (jeq, me, "ALLOW", "EPERM"),  # itself only: not its group (the host is in it)
+        ("label", "PRCTL"),
+        (ld, 16, None, None),
+        (jeq, 1, "EPERM", "ALLOW"),  # PR_SET_PDEATHSIG: it dies with its host, and stays so
         ("label", "SOCKET"),
         (ld, 16, None, None),
         (jeq, 1, "ALLOW", "EAFNOSUPPORT"),  # AF_UNIX only
@@ -514,6 +524,8 @@ class Host:
         landlock = config.get("landlock")  # the fallback jail: no namespaces, Landlock fences
         self.landlock = landlock if isinstance(landlock, dict) else None
         self.children: dict[int, int] = {}  # spawn id -> pid
+        self.pid = os.getpid()
+        self.dirty = True  # the working folder may hold a worker's files
 
     def setup(self, config: dict[str, Any]) -> None:
         """Limits, non-dumpable, then the imports."""
@@ -534,6 +546,7 @@ class Host:
                 pass
 
     def _fresh_workdir(self) -> None:
+        self.dirty = False
         for folder in (self.workdir, *self.scratch):
             _empty(folder)
         os.makedirs(self.workdir, exist_ok=True)
@@ -571,6 +584,8 @@ class Host:
             if op == "reap":
                 pid = self.children.pop(meta.get("id"), None)
                 status = None if pid is None else self.end(pid, float(meta.get("grace", 0)))
+                if not self.children:  # its litter is cleared now, not on the next one's time
+                    self._fresh_workdir()
                 self.reply({"op": "reaped", "id": meta.get("id"), "status": status})
             else:
                 self.reply({"op": "error", "message": f"unknown request {op!r}"})
@@ -601,8 +616,10 @@ class Host:
 
     def spawn(self, meta: dict[str, Any], fds: list[int]) -> None:
         self.end_all()  # one worker at a time: nothing lingers into the next notebook
-        self._fresh_workdir()
+        if self.dirty:
+            self._fresh_workdir()
         _settle()
+        self.dirty = True
         pid = os.fork()
         if pid == 0:  # the worker: never returns into this loop
             code = 70
@@ -621,6 +638,10 @@ class Host:
     def child(self, meta: dict[str, Any], fds: list[int]) -> int:
         """In the forked worker: its pipes, its limits, Landlock, seccomp, then serve."""
         req, resp, out = fds
+        if sys.platform.startswith("linux"):  # SIGKILL when the host dies (seccomp keeps it)
+            ctypes.CDLL(None).prctl(1, 9, 0, 0, 0)  # PR_SET_PDEATHSIG, SIGKILL
+        if os.getppid() != self.pid:  # the host died before that: do not run at all
+            return 71
         self.sock.close()
         os.dup2(out, 1)
         os.dup2(out, 2)

@@ -12,7 +12,10 @@ from __future__ import annotations
 import errno
 import math
 import textwrap
+import threading
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from autograder.jail import Jail, JailHost, Limits, sandbox_available
@@ -140,8 +143,33 @@ def read_the_host():
             out.append(exc.errno)
     return out
 
-def kill_the_group():
-    os.kill(0, signal.SIGKILL)  # its own group: the host dies with it
+def signal_the_host():
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # would outlive its host if it could kill it
+    out = []
+    for attempt in (
+        lambda: os.kill(0, signal.SIGTERM),  # its own group: the host is in it
+        lambda: os.killpg(os.getpgid(0), signal.SIGTERM),
+        lambda: os.kill(os.getppid(), signal.SIGTERM),  # the host itself
+    ):
+        try:
+            attempt()
+            out.append(0)
+        except OSError as exc:
+            out.append(exc.errno)
+    return out
+
+def stop_later():
+    import threading, time
+
+    def _stop():
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGSTOP)  # itself: allowed; it reads no more requests
+
+    threading.Thread(target=_stop, daemon=True).start()
+    return os.getpid()
+
+def echo(x):
+    return x
 """
 
 
@@ -155,10 +183,103 @@ def test_a_worker_cannot_leave_its_group_or_read_its_host(host: JailHost) -> Non
 
 
 @MODES
-def test_a_worker_that_kills_its_host_costs_only_itself(host: JailHost) -> None:
+def test_a_worker_cannot_signal_its_host_or_its_group(host: JailHost) -> None:
     with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
-        out = jail.call("kill_the_group", (), {})
-        assert (out.ok, out.kind) == (False, "crash"), out
-        assert jail.call("leave_the_group", (), {}).ok, "the next call got a fresh worker"
+        assert jail.call("signal_the_host", (), {}).result == [errno.EPERM] * 3
+        assert jail.call("echo", (1,), {}).result == 1
+        assert jail.restarts == 0
     with Jail(cells("def h():\n    return 'next notebook'"), LIMITS, host=host) as nxt:
         assert nxt.call("h", (), {}).result == "next notebook"
+    assert host.starts == 1, "the host survived"
+
+
+@MODES
+def test_a_stopped_worker_times_out_the_call_that_cannot_reach_it(host: JailHost) -> None:
+    """A frame larger than the pipe's buffer, to a worker that reads nothing: a timeout."""
+    limits = Limits(call_timeout=2.0, cell_timeout=10.0, notebook_timeout=60.0)
+    with Jail(cells(ESCAPE), limits, host=host) as jail:
+        assert jail.call("stop_later", (), {}).ok
+        big = np.zeros((20_000, 3))  # 480 kB: more than a pipe holds
+        import time
+
+        time.sleep(0.6)  # the worker has stopped itself by now
+        got: dict = {}  # in a thread: a grader that blocks must fail this test, not hang it
+        caller = threading.Thread(target=lambda: got.update(out=jail.call("echo", (big,), {})))
+        caller.start()
+        caller.join(limits.call_timeout + 30)
+        assert "out" in got, "the grader blocked writing to a worker that reads nothing"
+        out = got["out"]
+        assert (out.ok, out.kind) == (False, "timeout"), out
+        assert np.array_equal(jail.call("echo", (big,), {}).result, big)  # a fresh worker
+
+
+def test_a_deadline_leaves_no_process_behind(recwarn: pytest.WarningsRecorder) -> None:
+    """Fallback jail (real pids): after the deadline kill, the worker and its host are gone."""
+    limits = Limits(call_timeout=2.0, cell_timeout=10.0, notebook_timeout=60.0)
+    source = (
+        "import os\ndef pid():\n    return os.getpid()\ndef spin():\n    while True:\n        pass"
+    )
+    with JailHost(limits, sandbox=False) as host:
+        with Jail(cells(source), limits, host=host) as jail:
+            worker = jail.call("pid", (), {}).result
+            host_pid = host._proc.pid if host._proc is not None else None
+            assert jail.call("spin", (), {}).kind == "timeout"
+        for pid in (worker, host_pid):
+            assert _gone(pid), f"process {pid} survived the deadline kill"
+
+
+def _gone(pid: int, grace: float = 5.0) -> bool:
+    """Whether ``pid`` has ended (gone, or a zombie nobody reaped), within ``grace`` seconds
+    (SIGKILL is delivered asynchronously)."""
+    import time
+
+    deadline = time.monotonic() + grace
+    while True:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return True
+        if state in ("Z", "X"):
+            return True
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+
+
+SHARED = """
+import ctypes, os
+
+def stash():
+    libc = ctypes.CDLL(None, use_errno=True)
+    sysv = libc.shmget(0x1AB5, 1 << 20, 0o1666)  # IPC_CREAT
+    err = ctypes.get_errno() if sysv == -1 else 0
+    written = False
+    try:
+        with open("/dev/shm/stash_of_a", "wb") as f:
+            f.write(b"x" * 1024)
+        written = True
+    except OSError:
+        pass
+    return [sysv, err, written]
+
+def look():
+    try:
+        names = os.listdir("/dev/shm")
+        size = os.statvfs("/dev/shm").f_blocks * os.statvfs("/dev/shm").f_frsize
+    except OSError:
+        names, size = [], 0
+    return [names, size]
+"""
+
+
+@MODES
+def test_shared_memory_is_refused_or_bounded_and_emptied(host: JailHost, sandbox: bool) -> None:
+    with Jail(cells(SHARED), LIMITS, host=host) as a:
+        sysv, err, written = a.call("stash", (), {}).result
+    assert (sysv, err) == (-1, errno.EPERM), "System V shared memory outlives the process"
+    with Jail(cells(SHARED), LIMITS, host=host) as b:
+        names, size = b.call("look", (), {}).result
+    assert names == [], f"notebook A's /dev/shm reached notebook B: {names}"
+    if sandbox:
+        assert written, "bubblewrap gives the sandbox its own /dev/shm"
+        assert 0 < size <= LIMITS.tmp_mb * 2**20, f"/dev/shm is {size} bytes"
