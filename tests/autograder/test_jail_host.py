@@ -122,9 +122,10 @@ def test_a_deadline_kills_the_sandbox_and_the_next_notebook_gets_a_new_one(
 ESCAPE = """
 import os, signal
 
-def leave_the_group():
+def _errnos(*attempts):
+    \"\"\"Each attempt's errno, 0 for one that succeeded.\"\"\"
     out = []
-    for attempt in (os.setsid, lambda: os.setpgid(0, 0)):
+    for attempt in attempts:
         try:
             attempt()
             out.append(0)
@@ -132,31 +133,23 @@ def leave_the_group():
             out.append(exc.errno)
     return out
 
+def _read(path):
+    with open(path, "rb") as f:
+        f.read(1)
+
+def leave_the_group():
+    return _errnos(os.setsid, lambda: os.setpgid(0, 0))
+
 def read_the_host():
-    out = []
-    for name in ("mem", "environ"):
-        try:
-            with open(f"/proc/{os.getppid()}/{name}", "rb") as f:
-                f.read(1)
-            out.append(0)
-        except OSError as exc:
-            out.append(exc.errno)
-    return out
+    return _errnos(*(lambda n=n: _read(f"/proc/{os.getppid()}/{n}") for n in ("mem", "environ")))
 
 def signal_the_host():
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # would outlive its host if it could kill it
-    out = []
-    for attempt in (
+    return _errnos(
         lambda: os.kill(0, signal.SIGTERM),  # its own group: the host is in it
         lambda: os.killpg(os.getpgid(0), signal.SIGTERM),
         lambda: os.kill(os.getppid(), signal.SIGTERM),  # the host itself
-    ):
-        try:
-            attempt()
-            out.append(0)
-        except OSError as exc:
-            out.append(exc.errno)
-    return out
+    )
 
 def stop_later():
     import threading, time
