@@ -126,7 +126,7 @@ class Limits:
     open_files : int
         ``RLIMIT_NOFILE``.
     tmp_mb : int
-        Size of the working folder (a tmpfs under bubblewrap).
+        Size of the working folder (a tmpfs under bubblewrap, as is ``/dev/shm`` there).
     output_kb : int
         stdout + stderr kept, KiB; the rest is drained and dropped.
     message_mb : int

@@ -12,7 +12,10 @@
   (``grade.own_code_warm_s``, for comparison: the first version of this benchmark subtracted
   that, which counted the notebooks' own imports as the grader's overhead).
   Target: at most 3 s. What it measures: the sandbox's start-up, the jail's worker, the
-  boundary and the hidden tests (with the student functions' work in them).
+  boundary and the hidden tests (with the student functions' work in them). It can be
+  negative: the submission's sandbox imports the kit once, the fresh interpreters once per
+  notebook. Against the warm run (``grade.submission_s - grade.own_code_warm_s``) it is the
+  grader's cost with every import counted against it.
 * ``grade.class_s``: the example class (``data/example_class``) duplicated to N students,
   graded by :func:`autograder.batch.grade_class` with ``jobs=2`` and the limits of
   ``make grade``; target at most 600 s for 100 students; ``grade.class_students_per_min``.
