@@ -356,6 +356,8 @@ PRELOAD = (
     "labkit.world",
 )
 """Modules the host imports once per sandbox, before it forks the first worker."""
+MAX_FAILED_STARTS = 2
+"""Sandbox starts that may fail (time out or crash) per notebook before it stops trying."""
 HOST_REPLY_TIMEOUT = 10.0
 """Seconds the host may take to answer a request (it only forks and reaps); then it is killed."""
 
@@ -759,6 +761,7 @@ class Jail:
         self.timeouts = 0
         self.spent = 0.0
         self._worker: int | None = None  # the host's id of the current worker
+        self._failed_starts = 0
         self._req: int | None = None  # the worker's request pipe (write end)
         self._resp: int | None = None  # and its reply pipe (read end)
         self._run: RunOutcome | None = None
@@ -926,15 +929,19 @@ class Jail:
         """One worker start and run of the cells; ``finished`` False if it had to be stopped."""
         cells = [(i, s) for i, s in self.cells if i not in self.skip]
         current: int | None = None
+        if self._failed_starts >= MAX_FAILED_STARTS:  # unbilled: so it cannot go on forever
+            return [], {}, True
         try:  # a new sandbox imports numpy, matplotlib and labkit first: not the notebook's time
             self._start(time.monotonic() + self.limits.cell_timeout + STARTUP_TIMEOUT)
         except TimeoutError:
+            self._failed_starts += 1
             self.timeouts += 1
             limit = self.limits.cell_timeout + STARTUP_TIMEOUT
             self._skip(None, "TimeoutError", f"the sandbox did not start within {limit:g} s")
             self._kill(sandbox=True)
             return [], {}, False
         except (EOFError, OSError) as exc:
+            self._failed_starts += 1
             self.crashes += 1
             self._skip(None, "Crash", f"the sandbox could not be started ({exc})")
             self._kill(sandbox=True)

@@ -105,10 +105,14 @@ def _no_new_processes() -> bool:
     worker forked by the host must stay in the process group that the grader kills);
     ``prctl(PR_SET_PDEATHSIG)`` (it must die with its host); System V shared memory,
     semaphores and message queues and POSIX message queues (``shmget``, ``semget``,
-    ``msgget``, ``mq_open``: they outlive the process, outside its limits); ``socket`` of any
-    family but ``AF_UNIX``; ``io_uring_setup`` (its operations bypass
-    seccomp); and every system call made through another ABI (``int 0x80``, x32), which would
-    bypass the checks above.
+    ``msgget``, ``mq_open``: they outlive the process, outside its limits); ``prlimit64`` and
+    ``sched_setaffinity/setscheduler/setparam/setattr`` aimed at any process but this one,
+    ``setpriority`` and ``ioprio_set`` (in the fallback jail they would reach every process of
+    the same user: the grader's limits, another student's); ``fcntl(F_SETOWN, F_SETOWN_EX)``
+    and ``ioctl(FIOSETOWN, SIOCSPGRP)`` (they make the kernel signal another process for an
+    fd, past the ``kill`` rules); ``socket`` of any family but ``AF_UNIX``; ``io_uring_setup``
+    (its operations bypass seccomp); and every system call made through another ABI
+    (``int 0x80``, x32), which would bypass the checks above.
     """
     if not sys.platform.startswith("linux") or platform.machine() != "x86_64":
         return False
@@ -144,6 +148,15 @@ def _no_new_processes() -> bool:
         (jeq, 64, "EPERM", None),  # semget
         (jeq, 68, "EPERM", None),  # msgget
         (jeq, 240, "EPERM", None),  # mq_open
+        (jeq, 302, "SELF", None),  # prlimit64(pid, ...): another process's limits
+        (jeq, 203, "SELF", None),  # sched_setaffinity(pid, ...)
+        (jeq, 144, "SELF", None),  # sched_setscheduler(pid, ...)
+        (jeq, 142, "SELF", None),  # sched_setparam(pid, ...)
+        (jeq, 314, "SELF", None),  # sched_setattr(pid, ...)
+        (jeq, 141, "EPERM", None),  # setpriority: which may be a group or the user
+        (jeq, 251, "EPERM", None),  # ioprio_set: likewise
+        (jeq, 72, "FCNTL", None),  # fcntl(fd, cmd, ...)
+        (jeq, 16, "IOCTL", None),  # ioctl(fd, request, ...)
         (jeq, 41, "SOCKET", None),  # socket(domain, ...)
         (ret, allow, None, None),
         ("label", "CLONE"),
@@ -152,6 +165,18 @@ def _no_new_processes() -> bool:
         ("label", "PID"),
         (ld, 16, None, None),  # args[0], low word: the kernel reads a pid_t
         (jeq, me, "ALLOW", "EPERM"),  # itself only: not its group (the host is in it)
+        ("label", "SELF"),
+        (ld, 16, None, None),  # args[0]: pid 0 is the caller
+        (jeq, 0, "ALLOW", None),
+        (jeq, me, "ALLOW", "EPERM"),
+        ("label", "FCNTL"),
+        (ld, 24, None, None),  # args[1], cmd: F_SETOWN and F_SETOWN_EX would have the kernel
+        (jeq, 8, "EPERM", None),  # signal another process for this fd (SIGIO, F_SETSIG)
+        (jeq, 15, "EPERM", "ALLOW"),
+        ("label", "IOCTL"),
+        (ld, 24, None, None),  # args[1], request: FIOSETOWN, SIOCSPGRP, the same by ioctl
+        (jeq, 0x8901, "EPERM", None),
+        (jeq, 0x8902, "EPERM", "ALLOW"),
         ("label", "PRCTL"),
         (ld, 16, None, None),
         (jeq, 1, "EPERM", "ALLOW"),  # PR_SET_PDEATHSIG: it dies with its host, and stays so

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from autograder.jail import Jail, JailHost, Limits, sandbox_available
+from autograder.jail import MAX_FAILED_STARTS, Jail, JailHost, Limits, sandbox_available
 
 LIMITS = Limits(call_timeout=8.0, cell_timeout=30.0, notebook_timeout=120.0)
 MODES = pytest.mark.parametrize("sandbox", [True, False], ids=["bubblewrap", "fallback"])
@@ -151,6 +151,22 @@ def signal_the_host():
         lambda: os.kill(os.getppid(), signal.SIGTERM),  # the host itself
     )
 
+def reach_other_processes():
+    import fcntl, resource
+
+    host = os.getppid()
+    r, w = os.pipe()
+    own = resource.getrlimit(resource.RLIMIT_NOFILE)
+    return _errnos(
+        lambda: resource.prlimit(host, resource.RLIMIT_CPU, (1, 1)),  # the host's limits
+        lambda: os.sched_setaffinity(host, {0}),
+        lambda: os.setpriority(os.PRIO_USER, 0, 19),  # every process of the user
+        lambda: fcntl.fcntl(w, fcntl.F_SETOWN, host),  # SIGIO to the host
+        lambda: fcntl.ioctl(w, 0x8901, host.to_bytes(4, "little")),  # FIOSETOWN
+        lambda: resource.prlimit(0, resource.RLIMIT_NOFILE, own),  # its own: allowed
+        lambda: fcntl.fcntl(w, fcntl.F_GETFL),
+    )
+
 def stop_later():
     import threading, time
 
@@ -184,6 +200,35 @@ def test_a_worker_cannot_signal_its_host_or_its_group(host: JailHost) -> None:
     with Jail(cells("def h():\n    return 'next notebook'"), LIMITS, host=host) as nxt:
         assert nxt.call("h", (), {}).result == "next notebook"
     assert host.starts == 1, "the host survived"
+
+
+@MODES
+def test_a_worker_cannot_reach_other_processes_through_limits_or_sigio(host: JailHost) -> None:
+    """prlimit, scheduling and SIGIO ownership aimed at another process are refused (in the
+    fallback jail they would reach the grader); the same calls on itself still work."""
+    with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
+        got = jail.call("reach_other_processes", (), {}).result
+    assert got == [errno.EPERM] * 5 + [0, 0], got
+
+
+def test_a_sandbox_that_never_starts_is_tried_a_bounded_number_of_times(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Starts are not billed to the notebook's time, so they are capped instead."""
+    tries = []
+
+    def never(self, fds, limits, deadline):
+        tries.append(1)
+        raise TimeoutError
+
+    monkeypatch.setattr(JailHost, "spawn", never)
+    limits = Limits(call_timeout=1.0, cell_timeout=1.0, notebook_timeout=3.0)
+    with JailHost(limits, sandbox=False) as host, Jail(cells("x = 1"), limits, host=host) as jail:
+        run = jail.run()
+        out = jail.call("f", (), {})
+    assert len(tries) == MAX_FAILED_STARTS, tries
+    assert [t for _, t, _, _ in run.errors] == ["TimeoutError"]
+    assert not out.ok and out.kind == "crash"
 
 
 @MODES
