@@ -455,8 +455,8 @@ class JailHost:
         ``TimeoutError`` when it did not answer by ``deadline`` (``time.monotonic()``); the
         sandbox is killed in both cases.
         """
-        for attempt in (0, 1):  # a host that died between notebooks (a worker killed its
-            if self._proc is None or self._proc.poll() is not None:  # group): start anew
+        for attempt in (0, 1):  # a host that died between notebooks: start a new one, once
+            if self._proc is None or self._proc.poll() is not None:
                 self._start()
             self._next_id += 1
             cid = self._next_id
