@@ -465,7 +465,6 @@ class JailHost:
                 "id": cid,
                 "caps": dataclasses.asdict(Caps(frame_bytes=int(limits.message_mb * 2**20))),
                 "limits": _worker_rlimits(limits),
-                "no_new_processes": True,
             }
             assert self._sock is not None
             try:
@@ -609,7 +608,7 @@ class JailHost:
         worker = [python, "-I", "-S", f"{bindir}/worker.py", json.dumps(config)]
         if not self.sandbox:
             return worker, env
-        return [*self._bwrap(labkit_dir, paths), *worker], env
+        return [*self._bwrap(labkit_dir, paths, env), *worker], env
 
     def _landlock_paths(self, labkit_dir: Path, paths: list[str]) -> dict[str, list[str]]:
         """What the fallback worker may read (the sandbox's binds) and write (its folder)."""
@@ -625,7 +624,8 @@ class JailHost:
         write = [str(self._root / "work"), "/dev/null", "/dev/zero"]
         return {"read": list(dict.fromkeys(read)), "write": write}
 
-    def _bwrap(self, labkit_dir: Path, paths: list[str]) -> list[str]:
+    def _bwrap(self, labkit_dir: Path, paths: list[str], env: dict[str, str]) -> list[str]:
+        """The bubblewrap command line; ``env`` is set inside (``--clearenv`` first)."""
         assert self._root is not None
         args = ["bwrap", "--unshare-all", "--die-with-parent", "--new-session"]
         args += ["--cap-drop", "ALL", "--hostname", "jail", "--clearenv"]
@@ -672,18 +672,6 @@ class JailHost:
         if template:
             args += ["--ro-bind", template, "/jail/mpl"]
         args += ["--chdir", "/jail/work"]
-        env = {
-            "PATH": "/usr/bin:/bin",
-            "HOME": "/jail/work",
-            "TMPDIR": "/jail/work",
-            "MPLBACKEND": "Agg",
-            "MPLCONFIGDIR": "/jail/work/.matplotlib",
-            "PYTHONHASHSEED": "0",
-            "PYTHONDONTWRITEBYTECODE": "1",
-            "OPENBLAS_NUM_THREADS": "1",
-            "OMP_NUM_THREADS": "1",
-            "MKL_NUM_THREADS": "1",
-        }
         for k, v in env.items():
             args += ["--setenv", k, v]
         return [*args, "--"]

@@ -17,7 +17,7 @@ Before any student code runs the worker limits itself (it cannot raise these aga
 address space, processes, file size, open files, no core dumps; on x86-64 Linux a seccomp
 filter that refuses to create processes (threads are allowed), to leave the process group,
 to signal or trace any other process, and to open non-unix sockets; and in the fallback jail
-(no namespaces) Landlock, applied by the host where the kernel has it: files readable only
+(no namespaces) Landlock, where the kernel has it: files readable only
 beneath the folders the config lists, writable only in the working folder, no TCP, no signals
 out. The grader kills the sandbox from outside when a deadline passes; these limits are the
 second line.
@@ -531,8 +531,9 @@ class Host:
 
     It runs no student code. Each ``spawn`` gets three file descriptors over the control
     socket (the worker's request pipe, reply pipe and output pipe) and forks a
-    :class:`Worker` with them, after ending any earlier worker (one at a time) and emptying
-    the working folder (and, under bubblewrap, the sandbox's ``/tmp``), so every worker starts
+    :class:`Worker` with them, after ending any earlier worker (one at a time); the working
+    folder (and, under bubblewrap, the sandbox's ``/tmp`` and ``/dev/shm``) is emptied when a
+    worker is reaped and before the next one starts, so every worker starts
     as a fresh interpreter would, without paying for the imports again. Non-dumpable
     (``PR_SET_DUMPABLE`` 0, inherited by its workers): a worker cannot read or write the host's
     or another worker's memory through ``/proc``.
@@ -680,8 +681,7 @@ class Host:
                 [str(p) for p in self.landlock.get("read", [])],
                 [str(p) for p in self.landlock.get("write", [])],
             )
-        if meta.get("no_new_processes", True):
-            protections["seccomp"] = _no_new_processes()
+        protections["seccomp"] = _no_new_processes()
         worker = Worker({"fd_in": req, "fd_out": resp, "caps": meta.get("caps", {})})
         worker.protections = protections
         return worker.serve()

@@ -50,7 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from labkit.filtering import FilterParams
 from labkit.world import RunLog, load_world
-from solutions.motion_models import _sample_odometry
+from solutions.motion_models import _common_turns, _sample_odometry
 
 __all__ = [
     "FilterTrack",
@@ -307,14 +307,14 @@ def _log_likelihood(p: FloatArray, z: FloatArray, sxy: float, syaw: float) -> Fl
     out += d  # dx^2 + dy^2
     out *= -0.5 / (sxy * sxy)
     np.subtract(zyaw, p[:, 2], out=d)  # dyaw
-    k_min, k_max = np.rint(d.min() / _TWO_PI), np.rint(d.max() / _TWO_PI)
-    if k_min != k_max:  # different turns: each element's own, in place in one array
+    common = _common_turns(d)
+    if common is None:  # different turns: each element's own, in place in one array
         turns = np.divide(d, _TWO_PI)
         np.rint(turns, out=turns)
         turns *= _TWO_PI
         d -= turns  # dyaw wrapped
-    elif k_min != 0:  # rint(dyaw / 2 pi) never decreases: min and max agree, so all do
-        d -= _TWO_PI * k_min
+    elif common != 0:  # every element is in the same turn
+        d -= _TWO_PI * common
     d *= d
     d *= -0.5 / (syaw * syaw)
     out += d
