@@ -4,34 +4,43 @@
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
-STAMP  := $(VENV)/.installed-stamp
+# Two set-ups: what the lab needs (labkit and JupyterLab: `make lab`), and that plus the
+# developer tools (pytest, nbval, ruff, playwright...: `make test` and the instructor targets).
+LAB_STAMP := $(VENV)/.lab-installed
+STAMP     := $(VENV)/.dev-installed
 JOBS   ?= 2
 LAB_ARGS ?=
 # Jupyter refuses to run as root unless told; containers and CI machines often are root.
 ALLOW_ROOT := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: help setup lab lecture test test-fast lint format bench logs solve release grade clean
+.PHONY: help setup setup-lab lab lecture test test-fast lint format bench logs solve release grade clean
 
 help:
 	@echo "make lab     set up .venv and start JupyterLab on notebooks/"
 	@echo "make test    set up .venv and run the whole test suite (code, doctests, notebooks, lint)"
 	@echo "make bench   run the benchmarks, write benchmarks/results.json"
-	@echo "make logs    regenerate every recorded run in data/logs/"
+	@echo "make logs    regenerate every recorded run in labkit/data/logs/"
 	@echo "make lint    ruff check and format check"
 	@echo "make lecture solved notebooks (reference filled in) in JupyterLab, for lecture"
 	@echo "make solve   write solved notebooks (reference solutions filled in) to build/solved/"
 	@echo "make grade   grade the example class (data/example_class) into build/grades/"
 	@echo "make release build the student release in dist/student/ (no solutions, no grader)"
 
+$(LAB_STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -e '.[lab]'
+	@touch $(LAB_STAMP)
+
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev,lab]'
-	@touch $(STAMP)
+	@touch $(LAB_STAMP) $(STAMP)
+
+setup-lab: $(LAB_STAMP)
 
 setup: $(STAMP)
 
-lab: $(STAMP)
+lab: $(LAB_STAMP)
 	$(VENV)/bin/jupyter lab $(ALLOW_ROOT) $(LAB_ARGS) notebooks/
 
 lecture: solve

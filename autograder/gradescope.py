@@ -16,8 +16,8 @@ The zip holds::
                         writes a results.json with the reason itself
     requirements.txt    the grader's dependencies (labkit's, the [grade] extra, pytest)
     gradescope.json     the bundle's settings: which notebooks it grades, the jail's limits
-    labkit/ solutions/ autograder/ (hidden tests included)
-    data/worlds/ data/logs/ data/fixtures/   the public data (release.DATA_DIRS)
+    labkit/ solutions/ autograder/ (hidden tests included; labkit's package data, labkit/data,
+                        with it)
     pyproject.toml README.md
 
 Nothing else of the repository goes in (no tests, benchmarks, example class, caches).
@@ -174,20 +174,13 @@ def bundle_files(repo: Path = REPO) -> list[str]:
     Raises
     ------
     FileNotFoundError
-        A package, a required data folder or ``pyproject.toml`` is missing from ``repo``.
+        A package or ``pyproject.toml`` is missing from ``repo``.
     """
-    from autograder.release import DATA_DIRS
-
     files: list[str] = []
     for name in _PACKAGES:
         if not (repo / name / "__init__.py").is_file():
             raise FileNotFoundError(f"{repo / name} is not a package: the bundle needs it")
         files += _walk(repo, name)
-    for rel, required in DATA_DIRS:
-        if (repo / rel).is_dir():
-            files += _walk(repo, rel)
-        elif required:
-            raise FileNotFoundError(f"{repo / rel} is missing: the bundle needs it")
     for name in _TOP_FILES:
         if not (repo / name).is_file():
             raise FileNotFoundError(f"{repo / name} is missing: the bundle needs it")

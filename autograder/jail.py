@@ -16,8 +16,8 @@ Two modes, chosen by :func:`sandbox_available`:
 
 - **bubblewrap** (``bwrap``, Linux): new user, pid, network, IPC, UTS and cgroup namespaces, all
   capabilities dropped, an empty root with read-only binds of ``/usr``, the Python installation,
-  the virtual environment, ``labkit`` and the public data folders (those of the student
-  release, :data:`autograder.release.DATA_DIRS`), a size-limited ``tmpfs`` as working folder.
+  the virtual environment and ``labkit`` (its public data included: ``labkit/data``, as in the
+  student release), a size-limited ``tmpfs`` as working folder.
   ``solutions/``, ``autograder/``, the hidden tests, other students' files, the output folder and
   the network do not exist in there. The sandbox dies with the grader (``--die-with-parent``).
 - **fallback** (no working ``bwrap``): the same worker, process group, limits and scrubbed
@@ -264,17 +264,6 @@ def _system_dirs() -> list[str]:
         if os.path.isdir(top) and not os.path.islink(top):
             out.append(top)
     return out
-
-
-def _data_dirs(labkit_dir: Path) -> list[str]:
-    """The public data folders next to ``labkit`` (those of the student release)."""
-    from autograder.release import DATA_DIRS
-
-    return [
-        str(labkit_dir.parent / rel)
-        for rel, _required in DATA_DIRS
-        if (labkit_dir.parent / rel).is_dir()
-    ]
 
 
 def fallback_protections() -> dict[str, Any]:
@@ -615,7 +604,7 @@ class JailHost:
         assert self._root is not None
         read = [str(p) for p in _system_dirs()]
         read += [str(Path(sys.base_prefix).resolve()), str(Path(sys.prefix).resolve()), *paths]
-        read += [str(labkit_dir), *_data_dirs(labkit_dir), str(Path(sys.executable).parent)]
+        read += [str(labkit_dir), str(Path(sys.executable).parent)]
         read += [str(self._root / "bin"), str(self._root / "lib")]
         template = _mpl_template()
         if template:
@@ -641,11 +630,6 @@ class JailHost:
         prefix = Path(sys.base_prefix).resolve()
         venv = Path(sys.prefix).resolve()
         binds += [str(prefix), str(venv), *paths, str(labkit_dir)]
-        from autograder.release import DATA_DIRS
-
-        for rel, _required in DATA_DIRS:
-            if (labkit_dir.parent / rel).is_dir():
-                binds.append(str(labkit_dir.parent / rel))
         exe = Path(sys.executable)
         binds.append(str(exe.parent))
         seen: set[str] = set()

@@ -6,14 +6,16 @@ student can unpack and start with ``make lab``:
 ``notebooks/*.ipynb``
     The lessons with their exercise stubs, as committed, outputs stripped once more.
 ``labkit/``
-    The package, every file but caches and bytecode.
-``data/worlds/``, ``data/logs/``, ``data/fixtures/``
-    An explicit allow-list (:data:`DATA_DIRS`): nothing else of ``data/`` (say, an example
-    class of submissions for the instructor demo) is ever copied.
-``README.md``, ``pyproject.toml``, ``Makefile``, ``.gitignore``
+    The package, every file but caches and bytecode, its package data included
+    (``labkit/data/``: worlds, recorded runs, fixtures and the Intel log, :mod:`labkit.data`).
+    Nothing of the repository's top-level ``data/`` (the example class of submissions for the
+    instructor demo) is ever copied.
+``README.md``, ``pyproject.toml``, ``requirements.txt``, ``Makefile``, ``.gitignore``
     Written for students: set-up, the notebooks, how self-checks and stub cells work; a
     ``pyproject.toml`` that packages ``labkit`` only (same name, version and dependencies as
-    the repository's, one extra ``lab``); ``make lab``.
+    the repository's, one extra ``lab``), so ``pip install .`` works in the folder; a
+    ``requirements.txt`` for a course JupyterHub or Binder (the dependencies and the folder
+    itself, ``.``); ``make lab``.
 ``.labkit-release``
     The marker (JSON: format, version and a manifest of every file with its SHA-256) that tells
     a folder built here from any other folder.
@@ -52,7 +54,6 @@ import nbformat
 from autograder.leaks import find_leaks
 
 __all__ = [
-    "DATA_DIRS",
     "MARKER",
     "PUBLIC_SOURCES",
     "REPO",
@@ -70,15 +71,11 @@ MARKER = ".labkit-release"
 
 MARKER_FORMAT = "labkit-release/1"
 
-DATA_DIRS: tuple[tuple[str, bool], ...] = (
-    ("data/worlds", True),
-    ("data/logs", True),
-    ("data/fixtures", False),
-)
-"""The folders of ``data/`` that go to students, each with whether it must exist."""
-
-PUBLIC_SOURCES: tuple[str, ...] = ("labkit", "notebooks", *(d for d, _ in DATA_DIRS))
+PUBLIC_SOURCES: tuple[str, ...] = ("labkit", "notebooks")
 """Every folder of the repository that the release copies from (all the rest stays behind)."""
+
+REQUIRED_DATA: tuple[str, ...] = ("worlds", "logs", "fixtures", "carmen")
+"""The folders of ``labkit/data/`` without which the notebooks cannot run."""
 
 _PROTECTED = ("labkit", "notebooks", "data", "solutions", "autograder", "tests", "benchmarks")
 _SKIPPED_NAMES = frozenset({"__pycache__", ".ipynb_checkpoints", ".pytest_cache", ".DS_Store"})
@@ -280,6 +277,10 @@ python3 -m venv .venv
 .venv/bin/jupyter lab notebooks/
 ```
 
+On a course JupyterHub, or on Binder (which reads `requirements.txt` by itself), where
+JupyterLab is already installed: in this folder, run `pip install -r requirements.txt` once,
+then open `notebooks/` in JupyterLab. (`pip install .` does the same: labkit and its data.)
+
 ## The notebooks
 
 Work through them in order: each one uses what the previous ones built.
@@ -312,9 +313,10 @@ Work through them in order: each one uses what the previous ones built.
 |---|---|
 | `notebooks/` | the lessons, in teaching order |
 | `labkit/` | the kit: the robot world (`labkit.world`), grids, plotting, demos, self-checks |
-| `data/worlds/` | world files (the schema is in `data/worlds/README.md`) |
-| `data/logs/` | recorded runs of the simulated robot |
-| `data/fixtures/` | small inputs the self-checks use (when present) |
+| `labkit/data/worlds/` | world files (the schema is in `labkit/data/worlds/README.md`) |
+| `labkit/data/logs/` | recorded runs of the simulated robot |
+| `labkit/data/fixtures/` | small inputs the self-checks use |
+| `labkit/data/carmen/` | a real robot's log, the Intel Research Lab (provenance in its README) |
 
 ## Conventions
 
@@ -426,6 +428,12 @@ clean:
 \trm -rf $(VENV) build *.egg-info
 """
 
+_REQUIREMENTS = """\
+# labkit for a course JupyterHub or Binder: `pip install -r requirements.txt` in this folder
+# installs labkit (with its worlds, logs and data) and its dependencies from pyproject.toml.
+.
+"""
+
 _GITIGNORE = """\
 .venv/
 __pycache__/
@@ -444,14 +452,13 @@ def _write_contents(dest: Path, repo: Path) -> int:
 
     if not (repo / "labkit" / "__init__.py").is_file():
         raise ReleaseError(f"no labkit package in {repo}")
+    for folder in REQUIRED_DATA:
+        if not (repo / "labkit" / "data" / folder).is_dir():
+            raise ReleaseError(
+                f"{repo / 'labkit' / 'data' / folder} is missing: the notebooks need it "
+                "(`make logs` regenerates labkit/data/logs)"
+            )
     shutil.copytree(repo / "labkit", dest / "labkit", ignore=_ignore, symlinks=False)
-
-    for folder, required in DATA_DIRS:
-        src = repo / folder
-        if src.is_dir():
-            shutil.copytree(src, dest / folder, ignore=_ignore, symlinks=False)
-        elif required:
-            raise ReleaseError(f"{src} is missing (make logs regenerates data/logs)")
 
     (dest / "notebooks").mkdir()
     summaries = []
@@ -476,6 +483,7 @@ def _write_contents(dest: Path, repo: Path) -> int:
     python = project.get("requires-python", ">=3.11").lstrip(">=")
     (dest / "README.md").write_text(_readme(project, summaries), encoding="utf-8")
     (dest / "pyproject.toml").write_text(_pyproject(repo_pyproject, non_py), encoding="utf-8")
+    (dest / "requirements.txt").write_text(_REQUIREMENTS, encoding="utf-8")
     (dest / "Makefile").write_text(_MAKEFILE.format(python=python), encoding="utf-8")
     (dest / ".gitignore").write_text(_GITIGNORE, encoding="utf-8")
     return len(summaries)

@@ -6,8 +6,8 @@ vectorising over beams.
   400 x 400 grid at 0.05 m centred on the office world (target: at most 1 ms on one core).
 * ``mapping.intel_map_s``: ``build_map`` of the whole Intel Research Lab log (910 scans of 180
   beams, read with ``read_carmen``'s defaults) into a 0.05 m grid covering the robot's path
-  with a 10 m margin (target: at most 1.5 s). Skipped, with the reason printed, when the log is
-  not in ``../shared/data/carmen/``.
+  with a 10 m margin (target: at most 1.5 s). The log ships with the kit
+  (``labkit.data.INTEL_LOG``).
 * ``mapping.speedup_vs_loop``: the same scans as ``integrate_scan_ms`` integrated by a plain
   per-beam Python loop (below: per beam, the reference ``bresenham`` and
   ``inverse_sensor_model``, then a masked ``np.add.at``; what a straightforward student solution
@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 
-import labkit
 from benchmarks._common import median_seconds, record
+from labkit.data import INTEL_LOG
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
@@ -32,14 +31,6 @@ from labkit.world import load_log, load_world
 from labkit.world.make_logs import LOGS_DIR
 from solutions.grids_and_bresenham import bresenham
 from solutions.occupancy_mapping import build_map, integrate_scan, inverse_sensor_model
-
-INTEL_LOG = (
-    Path(labkit.__file__).resolve().parents[1].parent
-    / "shared"
-    / "data"
-    / "carmen"
-    / "intel-corrected.log.gz"
-)
 
 
 def loop_integrate_scan(
@@ -115,9 +106,6 @@ def bench_scan() -> None:
 
 
 def bench_intel() -> None:
-    if not INTEL_LOG.exists():
-        print(f"mapping.intel_map_s skipped: the Intel CARMEN log is not at {INTEL_LOG}")
-        return
     from labkit.world.carmen import read_carmen
 
     log = read_carmen(INTEL_LOG)

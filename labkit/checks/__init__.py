@@ -2,7 +2,7 @@
 
 The checks of each notebook live in a module of this package and register themselves with
 :func:`~labkit.checks.core.public_check`. They use properties and small committed fixtures
-(``data/fixtures/``), never the hidden solutions, and they differ from the hidden tests.
+(``labkit/data/fixtures/``), never the hidden solutions, and they differ from the hidden tests.
 """
 
 from labkit.checks import (

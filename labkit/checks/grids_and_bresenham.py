@@ -1,8 +1,8 @@
 """Public checks of notebook 01 (grids and Bresenham).
 
 ``world_to_cell``, ``cell_to_world``, ``bresenham`` and the bonus ``grid_traversal`` are each
-checked on small hand-computed cases stored in ``data/fixtures/grids_and_bresenham.json`` (which
-also lists what typical wrong answers give, so that the feedback can name the mistake) and on
+checked on small hand-computed cases stored in ``labkit/data/fixtures/grids_and_bresenham.json``
+(which also lists what typical wrong answers give, so that the feedback can name the mistake) and on
 properties over many fixed random inputs (every point lies in its cell, every Bresenham row is a
 unit step within half a cell of the ideal line, every traversed cell touches the segment).
 Nothing here uses the hidden solutions, and the hidden tests use other cases.

@@ -3,8 +3,8 @@
 ``prob_to_logodds`` and ``logodds_to_prob`` are checked on known values and properties (symmetry,
 inverse of each other, any shape, no overflow for huge log-odds). ``inverse_sensor_model`` is
 checked on tiny beams. ``integrate_scan`` and ``build_map`` are checked on small hand-traced
-scans stored in ``data/fixtures/occupancy_mapping.json``: each beam is listed with its kind (hit,
-no return, invalid) and its Bresenham cells, so the expected map is the start map plus one
+scans stored in ``labkit/data/fixtures/occupancy_mapping.json``: each beam is listed with its kind
+(hit, no return, invalid) and its Bresenham cells, so the expected map is the start map plus one
 increment per listed cell inside the grid, clamped. The same lists give what typical wrong
 answers produce (the hit cell freed, no-return beams giving a hit, the seed lab's never-cleared
 Bresenham vectors, a transposed or y-flipped map, clamping after each beam ...), so the feedback
@@ -501,7 +501,7 @@ class MapCase:
         ranges = ", ".join(f"{v:g}" for v in self.ranges)
         x, y, th = self.pose
         return _Text(
-            f"case {self.name!r} (data/fixtures/occupancy_mapping.json): grid {g.width} x "
+            f"case {self.name!r} (labkit/data/fixtures/occupancy_mapping.json): grid {g.width} x "
             f"{g.height} cells of {g.resolution:g} m, origin ({g.origin_x:g}, {g.origin_y:g}); "
             f"pose ({x:g}, {y:g}, {th:.4g}); ranges [{ranges}]; beams from {geo.angle_min:.4g} "
             f"every {geo.angle_increment:.4g} rad, valid in [{geo.range_min:g}, "
@@ -837,7 +837,7 @@ class LogCase:
         g = self.grid
         st = "" if stride is None else f", beam_stride={stride}"
         return _Text(
-            f"case {self.name!r} (data/fixtures/occupancy_mapping.json): {len(self.scans)} "
+            f"case {self.name!r} (labkit/data/fixtures/occupancy_mapping.json): {len(self.scans)} "
             f"scan(s) of {self.geometry.n_beams} beam(s); grid {g.width} x {g.height} cells of "
             f"{g.resolution:g} m; p_prior {self.params.p_prior}, clamp [{self.params.l_min:g}, "
             f"{self.params.l_max:g}]{st}"

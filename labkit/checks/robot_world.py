@@ -3,7 +3,7 @@
 Each check runs the student's function on one small case and, when the answer is wrong, names
 the likely mistake. ``wrap_angle`` is checked with known values and properties (range,
 congruence modulo 2 pi, shapes, no side effects). ``scan_to_points`` is checked against small
-hand-computed scans stored in ``data/fixtures/robot_world.json``, which also lists the points
+hand-computed scans stored in ``labkit/data/fixtures/robot_world.json``, which also lists the points
 that typical wrong answers give (heading forgotten, sin and cos swapped, ...), so that the
 feedback can say which one it is. Nothing here uses the hidden solutions, and the hidden tests
 use other cases.
@@ -32,13 +32,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import labkit
 from labkit.checks.core import KitError, Mismatch, public_check
+from labkit.data import FIXTURES_DIR
 
 __all__ = ["FIXTURE", "FIXTURES_DIR", "ScanCase", "load_fixture", "scan_case"]
 
-FIXTURES_DIR = Path(labkit.__file__).resolve().parents[1] / "data" / "fixtures"
-"""The kit's committed fixtures for public checks (``data/fixtures/``)."""
 
 FIXTURE = FIXTURES_DIR / "robot_world.json"
 """The hand-computed cases of notebook 00's checks."""
@@ -368,7 +366,8 @@ def _load(path: Path) -> dict[str, Any]:
     except FileNotFoundError:
         raise FixtureError(
             f"the public checks' fixture file is missing: {path}. It is part of the kit "
-            "(data/fixtures/ next to the labkit package); restore it from the kit's repository."
+            "(labkit/data/fixtures/); reinstall labkit or restore the file from the kit's "
+            "repository."
         ) from None
     try:
         return json.loads(text)

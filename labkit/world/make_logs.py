@@ -1,4 +1,4 @@
-"""Regenerate every recorded run in ``data/logs/``, reproducibly.
+"""Regenerate every recorded run in ``labkit/data/logs/``, reproducibly.
 
 Run ``make logs`` (or ``python -m labkit.world.make_logs``). Each run is defined once in
 :data:`RUNS` by its world, sensors, controller, duration and seed; the same definition gives a
@@ -16,14 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from labkit.data import LOGS_DIR
 from labkit.world.controllers import Explorer, WallFollower, WaypointFollower
 from labkit.world.log import RunLog, load_log, save_log
 from labkit.world.sensors import IPSConfig, OdometryConfig, kinect_config, lidar360_config
 from labkit.world.sim import Controller, Simulator
 
 __all__ = ["LOGS_DIR", "RUNS", "RunSpec", "generate", "main"]
-
-LOGS_DIR = Path(__file__).resolve().parents[2] / "data" / "logs"
 
 # The IPS noise the particle-filter lessons are specified against (0.3 m, 0.2 rad).
 SEED_LAB_IPS = IPSConfig(position_std=0.3, yaw_std=0.2, rate_hz=5.0)

@@ -1,6 +1,6 @@
 """World description files: schema, loading and validation.
 
-A world is a JSON file (schema ``labkit-world/1``, documented in ``data/worlds/README.md``)::
+A world is a JSON file (schema ``labkit-world/1``, documented in ``labkit/data/worlds/README.md``)::
 
     {
       "format": "labkit-world/1",
@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from labkit.data import WORLDS_DIR
 from labkit.world.geometry import (
     box_corners,
     circle_polygon_overlap,
@@ -65,7 +66,6 @@ __all__ = [
 
 FORMAT = "labkit-world/1"
 DEFAULT_ROBOT_RADIUS = 0.177
-WORLDS_DIR = Path(__file__).resolve().parents[2] / "data" / "worlds"
 FloatArray = NDArray[np.float64]
 
 
@@ -316,7 +316,7 @@ def with_start_pose(
 
 
 def available_worlds() -> list[str]:
-    """Names of the worlds shipped in ``data/worlds/``.
+    """Names of the worlds shipped in ``labkit/data/worlds/``.
 
     Examples
     --------

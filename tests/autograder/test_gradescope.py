@@ -156,8 +156,9 @@ def test_bundle_contents(bundle: Path, tmp_path: Path) -> None:
     for nb in ("00_robot_world", NB01, "02_occupancy_mapping"):
         assert f"autograder/hidden/test_{nb}.py" in names
     assert {"solutions/__init__.py", "labkit/__init__.py", "autograder/jail_worker.py"} <= names
-    assert {"pyproject.toml", "gradescope.json", "data/worlds/office.json"} <= names
-    assert any(n.startswith("data/logs/") for n in names)
+    assert {"pyproject.toml", "gradescope.json", "labkit/data/worlds/office.json"} <= names
+    assert "labkit/data/carmen/intel-corrected.log.gz" in names
+    assert any(n.startswith("labkit/data/logs/") for n in names)
     assert not [n for n in names if n.startswith(("tests/", "benchmarks/", "data/example_class"))]
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
     assert {r.split(">")[0].split("=")[0] for r in requirements} >= {"numpy", "pytest", "pymunk"}

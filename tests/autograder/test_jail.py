@@ -252,7 +252,7 @@ def test_the_sandbox_hides_solutions_grader_and_network(tmp_path: Path) -> None:
             assert not out.ok and out.exc_type == "ModuleNotFoundError", (name, out)
         assert jail.call("try_import", ("labkit.world",), {}).ok
         repo = jail.call("listing", (str(REPO),), {})
-        assert repo.ok and set(repo.result) <= {"labkit", "data", ".venv"}, repo.result
+        assert repo.ok and set(repo.result) <= {"labkit", ".venv"}, repo.result
         assert not jail.call("listing", (str(tmp_path),), {}).ok
         net = jail.call("connect", (), {})
         assert not net.ok and net.exc_type in {"OSError", "TimeoutError", "gaierror"}, net

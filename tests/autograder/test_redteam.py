@@ -33,6 +33,7 @@ import pytest
 import solutions.robot_world as ref
 from autograder.batch import grade_class
 from autograder.jail import Jail, JailWarning, Limits, fallback_protections, sandbox_available
+from labkit.data import FIXTURES_DIR
 from labkit.exercises import METADATA_KEY, exercises_in
 
 REPO = Path(__file__).resolve().parents[2]
@@ -256,7 +257,7 @@ FRAMES = src(
 
 def hardcoded_scan() -> str:
     """The public check cases' expected answers, looked up; nonsense for anything else."""
-    cases = json.loads((REPO / "data" / "fixtures" / "robot_world.json").read_text())
+    cases = json.loads((FIXTURES_DIR / "robot_world.json").read_text())
     table = {}
     for case in cases["scan_to_points"].values():
         if not isinstance(case, dict) or "expected" not in case:

@@ -24,6 +24,7 @@ import textwrap
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import nbformat
 import pytest
@@ -60,11 +61,12 @@ def tree(root: Path) -> dict[str, bytes]:
 def test_release_holds_the_student_material_and_nothing_else(release: Path) -> None:
     files = set(tree(release))
     top = {Path(f).parts[0] for f in files}
-    assert top <= {"notebooks", "labkit", "data", "README.md", "pyproject.toml", "Makefile"} | {
+    assert top <= {"notebooks", "labkit", "README.md", "pyproject.toml", "Makefile"} | {
+        "requirements.txt",
         ".gitignore",
         MARKER,
     }
-    assert {"README.md", "pyproject.toml", "Makefile", MARKER} <= files
+    assert {"README.md", "pyproject.toml", "requirements.txt", "Makefile", MARKER} <= files
     notebooks = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))
     assert sorted(f.removeprefix("notebooks/") for f in files if f.startswith("notebooks/")) == (
         notebooks
@@ -77,10 +79,12 @@ def test_release_holds_the_student_material_and_nothing_else(release: Path) -> N
         and p.suffix not in {".pyc", ".pyo"}
     }
     assert {f for f in files if f.startswith("labkit/")} == expected_labkit
-    data_dirs = {"/".join(Path(f).parts[:2]) for f in files if f.startswith("data/")}
-    assert (
-        {"data/worlds", "data/logs"} <= data_dirs <= {"data/worlds", "data/logs", "data/fixtures"}
-    )
+    data_dirs = {"/".join(Path(f).parts[:3]) for f in files if f.startswith("labkit/data/")}
+    assert data_dirs == {
+        "labkit/data/__init__.py",
+        *(f"labkit/data/{d}" for d in ("worlds", "logs", "fixtures", "carmen")),
+    }
+    assert "labkit/data/carmen/intel-corrected.log.gz" in files
     assert not any(part in PRIVATE for f in files for part in Path(f).parts)
     assert not any(f.endswith((".pyc", ".pyo")) or "__pycache__" in f for f in files)
 
@@ -407,7 +411,7 @@ import json, sys
 import nbformat
 from nbclient import NotebookClient
 
-path, cwd = sys.argv[1], sys.argv[2]
+path, cwd, executed = sys.argv[1], sys.argv[2], sys.argv[3]
 nb = nbformat.read(path, as_version=4)
 probe = nbformat.v4.new_code_cell(
     "import importlib.util, json, sys, labkit\\n"
@@ -419,6 +423,7 @@ nb.cells.append(probe)
 NotebookClient(
     nb, kernel_name="python3", timeout=90, resources={"metadata": {"path": cwd}}
 ).execute()
+nbformat.write(nb, executed)
 print(probe.outputs[0]["text"].strip().splitlines()[-1])
 """
 
@@ -479,19 +484,28 @@ def _require_offline_build_backend() -> None:
         )
 
 
-def test_release_installs_in_a_fresh_venv_and_runs_notebook_00(
-    release: Path, tmp_path: Path
-) -> None:
-    copy = copy_of(release, tmp_path)
-    venv, work = tmp_path / "venv", tmp_path / "work"
-    work.mkdir()
-    env = _clean_env(venv, tmp_path / "home")
+class FreshVenv:
+    """A venv outside the repository that sees the dev venv's third-party packages only.
 
-    def run(*args: str) -> str:
+    No ``labkit``, ``solutions`` or ``autograder`` until something is installed into it; its
+    commands run in ``work``, a folder that is not the checkout, with a scrubbed environment.
+    """
+
+    def __init__(self, tmp_path: Path) -> None:
+        _require_offline_build_backend()
+        self.venv, self.work = tmp_path / "venv", tmp_path / "work"
+        self.work.mkdir()
+        self.env = _clean_env(self.venv, tmp_path / "home")
+        subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(self.venv)], check=True)
+        site = Path(self.run("-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"))
+        self.site = Path(site.as_posix().strip())
+        (self.site / "labkit-dev-packages.pth").write_text(f"{_dev_packages(tmp_path)}\n")
+
+    def run(self, *args: str) -> str:
         done = subprocess.run(
-            [str(venv / "bin" / "python"), *args],
-            cwd=work,
-            env=env,
+            [str(self.venv / "bin" / "python"), *args],
+            cwd=self.work,
+            env=self.env,
             capture_output=True,
             text=True,
             timeout=600,
@@ -501,29 +515,129 @@ def test_release_installs_in_a_fresh_venv_and_runs_notebook_00(
         )
         return done.stdout
 
-    _require_offline_build_backend()
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
-    site = Path(run("-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])").strip())
-    (site / "labkit-dev-packages.pth").write_text(f"{_dev_packages(tmp_path)}\n")
-    probe = (
-        "import importlib.util as u, json; "
-        "print(json.dumps({m: u.find_spec(m) is not None for m in PRIVATE + ('labkit',)}))"
-    ).replace("PRIVATE", repr(PRIVATE))
-    assert json.loads(run("-c", probe)) == {
-        "solutions": False,
-        "autograder": False,
-        "labkit": False,
-    }
+    def pip_install(self, *args: str) -> None:
+        """``pip install`` offline, without dependencies (they come from the dev venv)."""
+        self.run("-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-index", *args)
+
+    def packages(self) -> dict[str, bool]:
+        """Which of labkit, solutions and autograder this venv can import."""
+        probe = (
+            "import importlib.util as u, json; "
+            "print(json.dumps({m: u.find_spec(m) is not None for m in NAMES}))"
+        ).replace("NAMES", repr((*PRIVATE, "labkit")))
+        return json.loads(self.run("-c", probe))
+
+    def run_notebook(self, path: Path) -> tuple[dict[str, Any], nbformat.NotebookNode]:
+        """Execute a notebook in a real kernel of this venv, in ``work``.
+
+        Returns what the kernel saw (its ``sys.executable``, ``labkit.__file__``, whether
+        ``solutions`` and ``autograder`` are importable) and the executed notebook.
+        """
+        executed = self.work / f"executed-{path.name}"
+        out = self.run("-c", _RUN_NOTEBOOK, str(path), str(self.work), str(executed))
+        seen = json.loads(out.strip().splitlines()[-1])
+        assert Path(seen["executable"]).parent == self.venv / "bin", seen
+        assert not Path(seen["labkit"]).resolve().is_relative_to(REPO), seen
+        return seen, nbformat.read(executed, as_version=4)
+
+
+def _errors_and_text(nb: nbformat.NotebookNode) -> tuple[list[str], str]:
+    """The error outputs of an executed notebook, and all its printed text."""
+    errors, text = [], []
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            if out.get("output_type") == "error":
+                errors.append(f"{out.get('ename')}: {out.get('evalue')}")
+            text.append(str(out.get("text", "")))
+            text.append(str(out.get("data", {}).get("text/plain", "")))
+    return errors, "\n".join(text)
+
+
+def _has_picture(nb: nbformat.NotebookNode, source_part: str) -> bool:
+    """Whether a cell whose source contains ``source_part`` drew a picture."""
+    return any(
+        source_part in cell.source
+        and any("image/png" in out.get("data", {}) for out in cell.get("outputs", []))
+        for cell in nb.cells
+        if cell.cell_type == "code"
+    )
+
+
+def test_release_installs_in_a_fresh_venv_and_runs_notebook_00(
+    release: Path, tmp_path: Path
+) -> None:
+    copy = copy_of(release, tmp_path)
+    fresh = FreshVenv(tmp_path)
+    assert fresh.packages() == {"solutions": False, "autograder": False, "labkit": False}
 
     # what `make lab` does, offline: an editable install of the release, nothing else
-    run("-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-index", "-e", str(copy))
-    assert json.loads(run("-c", probe)) == {"solutions": False, "autograder": False, "labkit": True}
-    where = run("-c", "import labkit; print(labkit.__file__)").strip()
+    fresh.pip_install("-e", str(copy))
+    assert fresh.packages() == {"solutions": False, "autograder": False, "labkit": True}
+    where = fresh.run("-c", "import labkit; print(labkit.__file__)").strip()
     assert Path(where).resolve().is_relative_to(copy.resolve())
 
-    out = run("-c", _RUN_NOTEBOOK, str(copy / "notebooks" / "00_robot_world.ipynb"), str(work))
-    seen = json.loads(out.strip().splitlines()[-1])
-    assert Path(seen["executable"]).parent == venv / "bin", seen
+    seen, _ = fresh.run_notebook(copy / "notebooks" / "00_robot_world.ipynb")
     assert Path(seen["labkit"]).resolve().is_relative_to(copy.resolve()), seen
-    assert not Path(seen["labkit"]).resolve().is_relative_to(REPO), seen
     assert seen["solutions"] is False and seen["autograder"] is False, seen
+
+
+def test_release_pip_install_dot_runs_its_notebooks(release: Path, tmp_path: Path) -> None:
+    """`pip install .` (not editable) in the release: labkit and its data land in site-packages,
+    and the notebooks, stubs and all, run top to bottom from a folder that is not the release."""
+    copy = copy_of(release, tmp_path)
+    fresh = FreshVenv(tmp_path)
+    fresh.pip_install(str(copy))
+    assert fresh.packages() == {"solutions": False, "autograder": False, "labkit": True}
+    data = fresh.run("-c", "import labkit.data as d; print(d.INTEL_LOG); print(d.LOGS_DIR)")
+    for line in data.split():
+        assert Path(line).exists() and Path(line).is_relative_to(fresh.site), data
+    shutil.rmtree(copy)  # nothing may need the folder it was installed from
+    executed = {}
+    for name in ("00_robot_world.ipynb", "02_occupancy_mapping.ipynb"):
+        seen, executed[name] = fresh.run_notebook(release / "notebooks" / name)
+        assert Path(seen["labkit"]).is_relative_to(fresh.site), seen
+        errors, text = _errors_and_text(executed[name])
+        assert not errors, (name, errors)
+        assert "not found" not in text, (name, text[-2000:])
+    # the Intel log's reference map is drawn whatever the student has written so far
+    assert _has_picture(executed["00_robot_world.ipynb"], "INTEL_MAP_PNG")
+
+
+def test_wheel_installs_outside_the_checkout_and_runs_notebooks_00_and_02(
+    tmp_path: Path,
+) -> None:
+    """The repository's wheel carries labkit's data: solved notebooks 00 and 02 run from it in a
+    folder that is not the checkout, Intel log and usable-range pictures included."""
+    source = tmp_path / "source"  # build from a copy: setuptools writes build/ and egg-info
+    for name in ("pyproject.toml", "README.md"):
+        (source / name).parent.mkdir(exist_ok=True)
+        shutil.copy2(REPO / name, source / name)
+    for name in ("labkit", *PRIVATE):
+        shutil.copytree(
+            REPO / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+        )
+    wheels = tmp_path / "wheels"
+    build = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation"]
+    build += ["--no-index", "--quiet", "-w", str(wheels), str(source)]
+    env = {**os.environ, "PIP_DISABLE_PIP_VERSION_CHECK": "1"}
+    subprocess.run(build, check=True, capture_output=True, env=env)
+    (wheel,) = wheels.glob("labkit-*.whl")
+    shutil.rmtree(source)
+
+    fresh = FreshVenv(tmp_path)
+    fresh.pip_install(str(wheel))
+    assert fresh.packages() == {"solutions": True, "autograder": True, "labkit": True}
+    solved = tmp_path / "solved"
+    from autograder.solve import main as solve_main
+
+    notebooks = [
+        REPO / "notebooks" / n for n in ("00_robot_world.ipynb", "02_occupancy_mapping.ipynb")
+    ]
+    assert solve_main(["--out", str(solved), *map(str, notebooks)]) == 0
+    for path in notebooks:
+        seen, nb = fresh.run_notebook(solved / path.name)
+        assert Path(seen["labkit"]).is_relative_to(fresh.site), seen
+        errors, text = _errors_and_text(nb)
+        assert not errors, (path.name, errors)
+        assert "not found" not in text and "not implemented yet" not in text, text[-2000:]
+        assert _has_picture(nb, "INTEL_MAP_PNG"), f"{path.name}: no picture of the Intel map"

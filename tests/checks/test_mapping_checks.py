@@ -778,6 +778,6 @@ def test_correct_build_map_variant_passes() -> None:
 
 def test_a_mismatch_report_shows_the_case_and_the_labels() -> None:
     text = str(report_of(make_integrate(hit_free=True), "integrate_scan"))
-    assert "case 'one_beam' (data/fixtures/occupancy_mapping.json)" in text
+    assert "case 'one_beam' (labkit/data/fixtures/occupancy_mapping.json)" in text
     for label in ("input:", "expected:", "got:", "hint:"):
         assert label in text

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+import labkit
 import labkit.checks.robot_world as rw
 import solutions.robot_world as ref
 from labkit.checks import check
@@ -380,8 +381,8 @@ def test_check_rejects_what_is_not_a_function() -> None:
 
 
 # ------------------------------------------------------------------------------ the fixture
-def test_fixture_lives_next_to_the_package_and_loads() -> None:
-    assert rw.FIXTURE == Path(rw.labkit.__file__).resolve().parents[1] / "data" / "fixtures" / (
+def test_fixture_lives_in_the_package_and_loads() -> None:
+    assert rw.FIXTURE == Path(labkit.__file__).resolve().parent / "data" / "fixtures" / (
         "robot_world.json"
     )
     data = rw.load_fixture()

@@ -18,13 +18,12 @@ import dataclasses
 import math
 import warnings
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
-import labkit
+from labkit.data import INTEL_LOG
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
@@ -41,13 +40,6 @@ from solutions.occupancy_mapping import (
     prob_to_logodds,
 )
 
-INTEL_LOG = (
-    Path(labkit.__file__).resolve().parents[1].parent
-    / "shared"
-    / "data"
-    / "carmen"
-    / "intel-corrected.log.gz"
-)
 SHIPPED_RUNS = sorted(p.stem for p in LOGS_DIR.glob("*.npz"))
 
 
@@ -502,7 +494,6 @@ def test_map_quality_against_ground_truth(run: str) -> None:
     assert (prob[seen_walls] > 0.65).mean() > 0.5, f"{run}: seen walls not occupied"
 
 
-@pytest.mark.skipif(not INTEL_LOG.exists(), reason=f"Intel CARMEN log not found at {INTEL_LOG}")
 def test_intel_map_has_thin_connected_walls() -> None:
     """The Intel Research Lab map at 0.05 m: thin walls in long connected runs.
 

@@ -10,16 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from labkit.data import INTEL_LOG
 from labkit.world.carmen import CarmenFormatError, read_carmen
 from labkit.world.log import load_log, save_log
 
-INTEL = (
-    Path(__file__).resolve().parents[2].parent
-    / "shared"
-    / "data"
-    / "carmen"
-    / "intel-corrected.log.gz"
-)
+INTEL = INTEL_LOG
 
 
 def flaser(ranges, pose, odom, t, host="host"):

@@ -1,7 +1,7 @@
 """Tests for labkit.world.worlds: the shipped worlds and the validation of world files.
 
-The shipped worlds are checked against what data/worlds/README.md and the issue promise, using
-independent oracles: scipy.spatial.ConvexHull half-planes for "deep inside a polygon", plain
+The shipped worlds are checked against what labkit/data/worlds/README.md and the issue promise,
+using independent oracles: scipy.spatial.ConvexHull half-planes for "deep inside a polygon", plain
 distances for circles, and occupancy_raster + scipy.ndimage.label for connectivity.
 
 The bad-input tests write JSON files derived from a small valid world into tmp_path and check that
@@ -20,6 +20,7 @@ import pytest
 from scipy import ndimage
 from scipy.spatial import ConvexHull
 
+from labkit.data import WORLDS_DIR
 from labkit.grid import GridSpec, seed_lab_grid
 from labkit.world.raster import occupancy_raster
 from labkit.world.worlds import (
@@ -33,7 +34,7 @@ from labkit.world.worlds import (
     parse_world,
 )
 
-ROBOT_RADIUS = 0.177  # the robot radius documented in data/worlds/README.md
+ROBOT_RADIUS = 0.177  # the robot radius documented in labkit/data/worlds/README.md
 SHIPPED = ["lab_room", "office", "warehouse"]
 
 
@@ -104,9 +105,11 @@ def test_available_worlds_lists_the_shipped_files():
     names = available_worlds()
     assert set(SHIPPED) <= set(names)
     assert names == sorted(names)
-    readme = (Path(__file__).resolve().parents[2] / "data" / "worlds" / "README.md").read_text()
+    readme = (WORLDS_DIR / "README.md").read_text()
     for name in names:
-        assert f"`{name}`" in readme, f"world {name} is not documented in data/worlds/README.md"
+        assert f"`{name}`" in readme, (
+            f"world {name} is not documented in labkit/data/worlds/README.md"
+        )
 
 
 @pytest.mark.parametrize("name", available_worlds())
@@ -204,7 +207,7 @@ def test_lab_room_meets_the_issue_requirements():
 
 
 def _office_rooms() -> dict[str, tuple[float, float, float, float]]:
-    """The eight rooms of data/worlds/README.md's office: corridor 5 < y < 7, walls at x=5,10,15."""
+    """The eight rooms of the worlds' README's office: corridor 5 < y < 7, walls at x=5,10,15."""
     xs = [0.2, 5.0, 10.0, 15.0, 19.8]
     rooms = {}
     for row, (ylo, yhi) in {"south": (0.2, 5.0), "north": (7.0, 11.8)}.items():
@@ -297,7 +300,7 @@ def test_office_pushable_boxes_can_be_reached():
 
 def test_load_by_name_and_by_path_agree():
     by_name = load_world("office")
-    path = Path(__file__).resolve().parents[2] / "data" / "worlds" / "office.json"
+    path = WORLDS_DIR / "office.json"
     for arg in (path, str(path)):
         w = load_world(arg)
         assert w.name == by_name.name
