@@ -11,10 +11,16 @@ import numpy as np
 import pytest
 
 from labkit.data import INTEL_LOG
-from labkit.world.carmen import CarmenFormatError, read_carmen
+from labkit.world.carmen import CarmenFormatError, CarmenWarning, read_carmen
 from labkit.world.log import load_log, save_log
 
 INTEL = INTEL_LOG
+
+# The synthetic logs here have 1 to 4 beams and no PARAM lines, so the reader warns that it
+# assumed a 180-degree field of view; tests/world/test_carmen_variants.py tests that warning.
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*no PARAM line gives the field of view:labkit.world.carmen.CarmenWarning"
+)
 
 
 def flaser(ranges, pose, odom, t, host="host"):
@@ -58,7 +64,8 @@ def test_synthetic_parse(tmp_path):
     log = read_carmen(write(tmp_path, SYNTH))
     assert log.n_scans == 2
     assert log.scan_t.tolist() == [10.3, 10.5]
-    assert log.scan_ranges.tolist() == [[1.5, 81.83, 2.25, 0.5], [3.0, 4.0, 5.0, 6.0]]
+    # 81.83 is the SICK LMS "no return" code: +inf (REP 117)
+    assert log.scan_ranges.tolist() == [[1.5, math.inf, 2.25, 0.5], [3.0, 4.0, 5.0, 6.0]]
     assert log.scan_pose[0].tolist() == [1.0, 2.0, 0.5]
     assert log.scan_odom_pose[0].tolist() == [0.11, 0.01, 0.06]
     # 3.5 rad and -3.3 rad wrap to [-pi, pi)
@@ -94,11 +101,13 @@ def test_synthetic_geometry_and_validity(tmp_path):
     assert g.angle_min == pytest.approx(-math.pi / 2)
     assert g.angle_increment == pytest.approx(math.radians(45))
     assert g.range_min == 0.0 and g.range_max == 80.0
-    # 81.83 ("no return") is above range_max = 80 m: invalid
+    # 81.83 ("no return") became +inf: invalid
     assert g.valid(log.scan_ranges[0]).tolist() == [True, False, True, True]
+    # a range_max above the code does not make the code a hit: it stays a no return
     log2 = read_carmen(write(tmp_path, SYNTH), range_min=0.6, range_max=90.0, name="x")
-    assert log2.name == "x"
-    assert log2.scan_geometry.valid(log2.scan_ranges[0]).tolist() == [True, True, True, False]
+    assert log2.name == "x" and log2.scan_geometry.range_max == 90.0
+    assert log2.scan_geometry.valid(log2.scan_ranges[0]).tolist() == [True, False, True, False]
+    assert log2.scan_ranges[0, 1] == math.inf
 
 
 def test_180_beams_are_one_degree_apart_from_minus_90(tmp_path):
@@ -142,7 +151,9 @@ def test_sort_is_stable_for_many_equal_timestamps(tmp_path):
     times = [(i * 7) % 5 for i in range(300)]
     lines = [odom((i, 0, 0), 0, 0, t) for i, t in enumerate(times)]
     lines.append(flaser([1.0], (0, 0, 0), (0, 0, 0), 9.0))
-    log = read_carmen(write(tmp_path, lines), order="time")
+    # 5 distinct timestamps for 300 ODOM lines carry no information: the reader says so
+    with pytest.warns(CarmenWarning, match=r"run\.log: the odometry \(ODOM\) timestamps"):
+        log = read_carmen(write(tmp_path, lines), order="time")
     want = sorted(range(300), key=lambda i: times[i])  # Python's sort is stable
     assert log.odom_pose[:, 0].tolist() == want
 
@@ -320,8 +331,7 @@ def test_truncated_gzip(tmp_path):
 
 @pytest.fixture(scope="module")
 def intel_lines() -> list[list[str]]:
-    if not INTEL.exists():
-        pytest.skip(f"real CARMEN log not found at {INTEL} (shared data folder absent)")
+    # the log ships with the kit (labkit/data/carmen): its absence is a failure, not a skip
     with gzip.open(INTEL, "rt") as f:
         return [line.split() for line in f if line.strip()]
 
@@ -368,7 +378,7 @@ def test_intel_pose_echoes(intel_log, intel_lines):
 def _check_flaser_line(log, tokens, i):
     n = int(tokens[1])
     assert n == 180 and len(tokens) == 191
-    ranges = [float(x) for x in tokens[2 : 2 + n]]
+    ranges = [math.inf if x == "81.83" else float(x) for x in tokens[2 : 2 + n]]
     x, y, th, ox, oy, oth, t = (float(v) for v in tokens[2 + n : 9 + n])
     assert log.scan_ranges[i].tolist() == ranges
     assert log.scan_t[i] == t
@@ -389,6 +399,7 @@ def test_intel_first_and_last_scan_match_plain_split(intel_log, intel_lines):
 def test_intel_all_scans_match_plain_split_in_file_order(intel_log, intel_lines):
     scans = [t for t in intel_lines if t[0] == "FLASER"]
     want = np.array([[float(v) for v in s[2:182]] for s in scans])
+    want[want == 81.83] = np.inf  # the "no return" code; every other reading is bit-identical
     assert np.array_equal(intel_log.scan_ranges, want)
     want_t = list(accumulate((float(s[188]) for s in scans), max))  # running maximum
     assert intel_log.scan_t.tolist() == want_t
@@ -401,6 +412,13 @@ def test_intel_no_return_value_is_invalid(intel_log, intel_lines):
     n_invalid = int(np.count_nonzero(~intel_log.scan_geometry.valid(intel_log.scan_ranges)))
     assert n_8183 > 0
     assert n_invalid == n_8183
+    # the no returns are +inf now (REP 117), and still above range_max = 80 m
+    r = intel_log.scan_ranges
+    assert int(np.count_nonzero(r == np.inf)) == n_8183
+    assert int(np.count_nonzero(r > intel_log.scan_geometry.range_max)) == n_8183
+    assert intel_log.scan_geometry.range_max == 80.0
+    nr = intel_log.metadata["no_return"]
+    assert nr["count"] == n_8183 and nr["codes"] == [81.83] and nr["counts"] == [n_8183]
 
 
 def test_intel_streams_sorted_and_wrapped(intel_log):
