@@ -4,7 +4,9 @@ A map is a float64 array of log-odds, shaped ``(height, width)`` and indexed ``[
 every array over a :class:`labkit.grid.GridSpec`. One scan adds, along every beam, the inverse
 sensor model's increment ``l_free`` to the cells the beam passed through and ``l_occ`` to the
 cell where it ended on a hit; the result is clamped to ``[l_min, l_max]``
-(:class:`labkit.mapping.MappingParams`).
+(:class:`labkit.mapping.MappingParams`). A beam is trusted only up to
+``MappingParams.usable_range`` (infinite by default): beyond it, nothing is marked, neither
+free nor occupied.
 
 This module is self-contained (graders call its functions next to a student's namespace): its
 beam tracing uses the same closed-form Bresenham as :func:`solutions.grids_and_bresenham.bresenham`
@@ -226,7 +228,7 @@ def integrate_scan(
         Beam directions (beam ``i`` at world angle ``theta + angle_min + i * angle_increment``)
         and valid interval ``[range_min, range_max]``.
     params : MappingParams
-        Increments ``l_occ``, ``l_free`` and clamp ``[l_min, l_max]``.
+        Increments ``l_occ``, ``l_free``, clamp ``[l_min, l_max]`` and ``usable_range``.
 
     Returns
     -------
@@ -243,12 +245,18 @@ def integrate_scan(
     -----
     Per beam:
 
-    * a **valid** reading (finite, in ``[range_min, range_max]``) traces Bresenham from the
+    * a **valid** reading (finite, in ``[range_min, range_max]``) up to the usable range
+      ``u = params.usable_range`` (``r <= u``, the bound included) traces Bresenham from the
       robot's cell to the cell of the hit point: ``l_free`` for the cells before it, ``l_occ``
       for the hit cell;
+    * a valid reading **beyond the usable range** (``r > u``) is not trusted as a hit: it
+      traces free cells up to ``u`` along the beam, its last cell included, and marks nothing
+      occupied (GMapping's ``maxUrange``);
     * a **no-return** reading (``+inf``, or finite above ``range_max``) traces free cells up to
-      ``range_max`` along the beam and marks nothing occupied;
+      ``min(range_max, u)`` along the beam and marks nothing occupied;
     * any other reading (``nan``, ``-inf``, below ``range_min``) changes nothing.
+
+    With the default ``u = inf`` the usable range changes nothing.
 
     Cells outside the grid are dropped (beams that leave the map, a robot outside it). A beam
     counts each of its cells once (its hit cell is not also counted free); the increments of
@@ -265,6 +273,15 @@ def integrate_scan(
     ...                      MappingParams())
     >>> out.round(2)
     array([[-0.81, -0.41, -0.41,  2.2 ,  0.  ],
+           [-0.41,  0.  ,  0.  ,  0.  ,  0.  ],
+           [-0.41,  0.  ,  0.  ,  0.  ,  0.  ]])
+
+    With a usable range of 2 m, the hit at 3 m only frees the cells up to 2 m, and the
+    no-return beam stops at 2 m instead of range_max:
+
+    >>> integrate_scan(np.zeros(g.shape), g, (0.5, 0.5, 0.0), [3.0, np.inf], geo,
+    ...                MappingParams(usable_range=2.0)).round(2)
+    array([[-0.81, -0.41, -0.41,  0.  ,  0.  ],
            [-0.41,  0.  ,  0.  ,  0.  ,  0.  ],
            [-0.41,  0.  ,  0.  ,  0.  ,  0.  ]])
     """
@@ -310,16 +327,21 @@ def _scan_increments(
             f"found shape {r.shape}"
         )
     rmin, rmax = float(geometry.range_min), float(geometry.range_max)
+    usable = float(params.usable_range)
     with np.errstate(invalid="ignore"):
         valid = (r >= rmin) & (r <= rmax)  # False for nan and +-inf outside the interval
         no_return = r > rmax  # +inf, or finite above range_max
+        hit = valid & (r <= usable)  # a valid reading beyond the usable range is no hit
     traced = valid | no_return
     if not np.any(traced):
         return np.empty(0, dtype=np.intp), np.empty(0, dtype=np.float64)
-    dist = np.where(valid, r, rmax)[traced]
+    # A hit ends at its reading; every other traced beam (beyond the usable range, or no
+    # return) is free up to min(range_max, usable): for a valid reading beyond the usable range
+    # that is usable itself (usable < r <= range_max). With usable = inf this is range_max.
+    dist = np.where(hit, r, min(rmax, usable))[traced]
     angle = p[2] + geometry.angles()[traced]
     ends = np.column_stack([p[0] + dist * np.cos(angle), p[1] + dist * np.sin(angle)])
-    flat, occupied = _trace_beams(grid, p, ends, valid[traced])
+    flat, occupied = _trace_beams(grid, p, ends, hit[traced])
     weights = np.where(occupied, params.l_occ, params.l_free)
     return flat, weights
 
@@ -336,7 +358,8 @@ def build_map(
     grid : GridSpec
         Placement and size of the map.
     params : MappingParams
-        Inverse sensor model and clamp; every cell starts at ``params.l_prior``.
+        Inverse sensor model, clamp and usable range (as :func:`integrate_scan` uses them);
+        every cell starts at ``params.l_prior``.
     beam_stride : int, default 1
         Use beams ``0, beam_stride, 2 * beam_stride, ...`` of every scan (the seed lab used 10
         of 640), a positive integer.

@@ -1,5 +1,6 @@
 """Hidden tests of notebook 02 (occupancy mapping): ``prob_to_logodds`` (1 point),
-``logodds_to_prob`` (2), ``inverse_sensor_model`` (2), ``integrate_scan`` (6), ``build_map`` (4).
+``logodds_to_prob`` (2), ``inverse_sensor_model`` (2), ``integrate_scan`` (6: 1 per test, but
+0.5 for ``scan_invalid_readings`` and ``scan_new_array``), ``build_map`` (4).
 
 Instructors only. Loaded by path by :func:`autograder.grade.grade_notebook` with the plugin
 :mod:`autograder.plugin` (fixtures ``student`` and ``ref``). Inputs are drawn from fixed seeds;
@@ -15,9 +16,10 @@ rebinding those names inside the jail, to code the student's process could read 
 
 The map tests are built so that each aspect fails its own test: outside the clamp test, every
 cell's log-odds stays within +-4.5 (so any clamp, or none, gives the same map there), the
-readings are all valid except in the tests about invalid and no-return readings, and every beam
-stays inside the grid except in the test about leaving it. ``tests/autograder/test_hidden_0102.py``
-holds the matrix:
+readings are all valid except in the tests about invalid and no-return readings and the usable
+range, the usable range (``MappingParams.usable_range``) is infinite except in its own test,
+and every beam stays inside the grid except in the test about leaving it.
+``tests/autograder/test_hidden_0102.py`` holds the matrix:
 
 =====================================  ==================================================
 wrong answer                           tests it fails
@@ -42,9 +44,15 @@ scan: seed, clamp at +-50; guarded     scan_clamp
 add (``if l < l_max: l += l_occ``)
 scan: clamp before summing, or after   scan_clamp
 every beam
-scan: max-range reading makes a hit;   scan_no_return
-or no-return readings skipped
+scan: max-range reading makes a hit;   scan_no_return, scan_usable_range (which has
+or no-return readings skipped          no-return readings too)
 scan: range_min ignored                scan_invalid_readings
+scan: usable range ignored; a hit      scan_usable_range
+beyond it occupied (at the reading or
+at the usable range); one beyond it
+skipped; ``r < usable_range``; the
+no-return traced to range_max, or to
+the usable range past range_max
 scan: input map modified in place      scan_new_array
 build_map: starts at 0, not the prior  build_map_prior
 build_map: scans at odometry poses     build_map_poses_and_order
@@ -58,6 +66,7 @@ Failure messages show one offending case at most, never the inputs in bulk.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 from collections.abc import Iterator
 from typing import Any
@@ -342,8 +351,8 @@ def _params(rng: np.random.Generator, clamp: tuple[float, float] | None = None) 
 
 
 def _wide(params: MappingParams) -> MappingParams:
-    """The same inverse sensor model, with a clamp that never binds."""
-    return MappingParams(params.p_occ, params.p_free, params.p_prior, -1e6, 1e6)
+    """The same inverse sensor model and usable range, with a clamp that never binds."""
+    return dataclasses.replace(params, l_min=-1e6, l_max=1e6)
 
 
 def _grid(rng: np.random.Generator) -> GridSpec:
@@ -377,7 +386,7 @@ def _ends_stable(case: Case) -> bool:
     g, geo, r = case.grid, case.geometry, case.ranges
     with np.errstate(invalid="ignore"):
         traced = r >= geo.range_min
-    dist = np.minimum(r[traced], geo.range_max)
+    dist = np.minimum(np.minimum(r[traced], geo.range_max), case.params.usable_range)
     angle = case.pose[2] + geo.angles()[traced]
     ends = case.pose[:2] + dist[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
     rel = (ends - [g.origin_x, g.origin_y]) / g.resolution
@@ -430,10 +439,43 @@ def _interior_case(rng: np.random.Generator, ref: Any, readings: str) -> Case:
             )
             ranges[bad[kinds == 2]] = geometry.range_max  # valid: a hit at range_max
         params = _params(rng)
+        if readings.startswith("usable"):  # "usable_range", "usable_beyond_range_max"
+            params = _usable(rng, params, geometry, beyond=readings != "usable_range")
+            ranges = _usable_readings(rng, ranges, geometry, params.usable_range)
         logodds = params.l_prior + rng.uniform(-0.5, 0.5, grid.shape)
         case = Case(logodds, grid, pose, ranges, geometry, params)
         if _keep(case, ref):
             return case
+
+
+def _usable(
+    rng: np.random.Generator, params: MappingParams, geometry: ScanGeometry, beyond: bool
+) -> MappingParams:
+    """``params`` with a usable range inside [range_min, range_max], or ``beyond`` range_max."""
+    lo, hi = geometry.range_min, geometry.range_max
+    if beyond:  # no-returns still stop at range_max: the beams past it stay inside the grid
+        usable = hi * float(rng.uniform(1.2, 2.0))
+    else:
+        usable = lo + (hi - lo) * float(rng.uniform(0.3, 0.75))
+    return dataclasses.replace(params, usable_range=usable)
+
+
+def _usable_readings(
+    rng: np.random.Generator, ranges: np.ndarray, geometry: ScanGeometry, usable: float
+) -> np.ndarray:
+    """Valid readings below and beyond the usable range, exactly at it, and no-returns."""
+    n = ranges.size
+    lo, hi = geometry.range_min, geometry.range_max
+    out = lo + (min(usable, hi) - lo) * rng.uniform(0.01, 0.99, n)  # below it: hits
+    idx = rng.permutation(n)
+    kinds = np.arange(n) % 6
+    if usable < hi:
+        beyond = idx[(kinds == 0) | (kinds == 1)]
+        out[beyond] = usable + (hi - usable) * rng.uniform(0.02, 1.0, beyond.size)
+        out[idx[kinds == 2]] = usable  # exactly at it: a hit
+    out[idx[kinds == 3]] = np.inf
+    out[idx[kinds == 4]] = hi * rng.uniform(1.01, 30.0, (kinds == 4).sum())
+    return out
 
 
 def _check_map(student: Any, ref: Any, case: Case) -> None:
@@ -475,7 +517,7 @@ def test_scan_valid_readings(student: Any, ref: Any) -> None:
 
 
 @SCAN
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
 def test_scan_invalid_readings(student: Any, ref: Any) -> None:
     """nan, -inf and readings below range_min change nothing; range_min itself is valid."""
     rng = np.random.default_rng(544_702)
@@ -497,6 +539,19 @@ def test_scan_no_return(student: Any, ref: Any) -> None:
     rng = np.random.default_rng(544_703)
     for _ in range(6):
         _check_map(student, ref, _interior_case(rng, ref, "no_return"))
+
+
+@SCAN
+@pytest.mark.points(1)
+def test_scan_usable_range(student: Any, ref: Any) -> None:
+    """params.usable_range: a valid reading beyond it frees the cells up to it and marks nothing
+    occupied, a reading exactly at it is a hit, a no-return frees up to min(range_max, it)."""
+    rng = np.random.default_rng(544_707)
+    for k in range(8):
+        readings = "usable_beyond_range_max" if k % 4 == 3 else "usable_range"
+        case = _interior_case(rng, ref, readings)
+        case.label = f"params.usable_range {case.params.usable_range:.4g} m"
+        _check_map(student, ref, case)
 
 
 def _border_cases(rng: np.random.Generator, ref: Any) -> Iterator[Case]:
@@ -585,7 +640,7 @@ def test_scan_clamp(student: Any, ref: Any) -> None:
 
 
 @SCAN
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
 def test_scan_new_array(student: Any, ref: Any) -> None:
     """A new float array of the grid's shape; the map, pose and ranges passed in are unchanged."""
     rng = np.random.default_rng(544_706)

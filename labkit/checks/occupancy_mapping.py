@@ -4,12 +4,12 @@
 inverse of each other, any shape, no overflow for huge log-odds). ``inverse_sensor_model`` is
 checked on tiny beams. ``integrate_scan`` and ``build_map`` are checked on small hand-traced
 scans stored in ``labkit/data/fixtures/occupancy_mapping.json``: each beam is listed with its kind
-(hit, no return, invalid) and its Bresenham cells, so the expected map is the start map plus one
-increment per listed cell inside the grid, clamped. The same lists give what typical wrong
-answers produce (the hit cell freed, no-return beams giving a hit, the seed lab's never-cleared
-Bresenham vectors, a transposed or y-flipped map, clamping after each beam ...), so the feedback
-can name the mistake. Nothing here uses the hidden solutions, and the hidden tests use other
-cases.
+(hit, beyond the usable range, no return, invalid) and its Bresenham cells, so the expected map
+is the start map plus one increment per listed cell inside the grid, clamped. The same lists
+give what typical wrong answers produce (the hit cell freed, no-return beams giving a hit, a hit
+beyond the usable range marked occupied, the seed lab's never-cleared Bresenham vectors, a
+transposed or y-flipped map, clamping after each beam ...), so the feedback can name the
+mistake. Nothing here uses the hidden solutions, and the hidden tests use other cases.
 
 Examples
 --------
@@ -404,12 +404,18 @@ def check_ism_types(fn: Fn) -> None:
 
 # ----------------------------------------------------------------------------- integrate_scan
 class Beam:
-    """One traced beam of a fixture case: its kind and its cells ``(n, 2)`` ``[ix, iy]``."""
+    """One traced beam of a fixture case: its kind and its cells ``(n, 2)`` ``[ix, iy]``.
+
+    Kinds: ``hit`` (a valid reading up to the usable range, its last cell occupied),
+    ``beyond_usable`` (a valid reading beyond ``params.usable_range``, traced to it, all free),
+    ``no_return`` (traced to ``min(range_max, usable_range)``, all free), ``invalid``.
+    """
 
     def __init__(self, raw: dict[str, Any]) -> None:
         self.kind: str = raw["kind"]
         self.cells = np.array(raw["cells"], dtype=np.int64).reshape(-1, 2)
         self.at_range_max: bool = bool(raw.get("at_range_max", False))
+        self.at_usable_range: bool = bool(raw.get("at_usable_range", False))
 
     @property
     def hit(self) -> bool:
@@ -431,9 +437,15 @@ def _add_beams(
         cells, hit = beam.cells, beam.hit
         if beam.kind == "invalid" or (variant == "no_return_ignored" and beam.kind == "no_return"):
             continue
+        if variant == "beyond_usable_ignored" and beam.kind == "beyond_usable":
+            continue
         if variant == "no_return_hit" and beam.kind == "no_return":
             hit = True
+        if variant == "beyond_usable_hit" and beam.kind == "beyond_usable":
+            hit = True
         if variant == "range_max_exclusive" and beam.at_range_max:
+            hit = False
+        if variant == "usable_range_exclusive" and beam.at_usable_range:
             hit = False
         if variant == "endpoint_excluded":
             cells = cells[:-1]
@@ -500,13 +512,15 @@ class MapCase:
         g, geo = self.grid, self.geometry
         ranges = ", ".join(f"{v:g}" for v in self.ranges)
         x, y, th = self.pose
+        u = self.params.usable_range
+        usable = f"; usable_range {u:g}" if math.isfinite(u) else ""
         return _Text(
             f"case {self.name!r} (labkit/data/fixtures/occupancy_mapping.json): grid {g.width} x "
             f"{g.height} cells of {g.resolution:g} m, origin ({g.origin_x:g}, {g.origin_y:g}); "
             f"pose ({x:g}, {y:g}, {th:.4g}); ranges [{ranges}]; beams from {geo.angle_min:.4g} "
             f"every {geo.angle_increment:.4g} rad, valid in [{geo.range_min:g}, "
             f"{geo.range_max:g}]; l_occ {self.params.l_occ:.4g}, l_free {self.params.l_free:.4g},"
-            f" clamp [{self.params.l_min:g}, {self.params.l_max:g}]"
+            f" clamp [{self.params.l_min:g}, {self.params.l_max:g}]{usable}"
         )
 
 
@@ -553,12 +567,48 @@ MAP_HINTS = {
         "a beam counts each of its cells once: its hit cell gets l_occ only, not l_free as well"
     ),
     "no_return_hit": (
-        "a no-return reading (+inf, or above range_max) hit nothing: trace it to range_max and "
-        "mark all its cells free, none occupied"
+        "a no-return reading (+inf, or above range_max) hit nothing: trace it to range_max (or "
+        "to params.usable_range, if shorter) and mark all its cells free, none occupied"
     ),
     "no_return_ignored": (
         "a no-return reading (+inf, or above range_max) still says the beam's cells up to "
-        "range_max are free: trace it to range_max, l_free for all its cells"
+        "range_max are free: trace it to min(range_max, params.usable_range), l_free for all "
+        "its cells"
+    ),
+    "usable_range_ignored": (
+        "use params.usable_range: a beam is trusted only up to it. A valid reading beyond it "
+        "frees the cells up to usable_range and marks nothing occupied; a no-return reading "
+        "frees the cells up to min(range_max, usable_range)"
+    ),
+    "beyond_usable_at_its_range": (
+        "a hit beyond the usable range was marked occupied: a valid reading r > "
+        "params.usable_range is not trusted as a hit; trace it free up to usable_range, "
+        "nothing occupied"
+    ),
+    "beyond_usable_hit": (
+        "a hit beyond the usable range was marked occupied (at the usable range): a reading "
+        "r > params.usable_range is traced free up to usable_range, its last cell included"
+    ),
+    "beyond_usable_traced_to_its_range": (
+        "a reading beyond params.usable_range is trusted only up to it: trace it free up to "
+        "usable_range, not up to the reading"
+    ),
+    "beyond_usable_ignored": (
+        "a valid reading beyond params.usable_range is not invalid: it still says the cells up "
+        "to usable_range are free (trace it to usable_range, l_free for all its cells)"
+    ),
+    "no_return_to_range_max": (
+        "the no-return beam was traced to range_max, not to the usable range: a no-return "
+        "reading is free up to min(range_max, params.usable_range)"
+    ),
+    "no_return_to_usable": (
+        "a no-return reading is free up to min(range_max, params.usable_range): a usable range "
+        "beyond range_max changes nothing (the laser saw nothing within range_max, and says "
+        "nothing about what lies further)"
+    ),
+    "usable_range_exclusive": (
+        "a reading exactly at params.usable_range is a hit (r <= usable_range), as a reading "
+        "exactly at range_max is"
     ),
     "range_max_exclusive": (
         "a reading exactly at range_max is valid, a hit: [range_min, range_max] includes both "
@@ -615,6 +665,9 @@ DERIVED = (
     "no_return_hit",
     "no_return_ignored",
     "range_max_exclusive",
+    "beyond_usable_hit",
+    "beyond_usable_ignored",
+    "usable_range_exclusive",
     "endpoint_excluded",
     "robot_cell_skipped",
     "seed_uncleared",
@@ -625,8 +678,8 @@ DERIVED = (
 )
 MAP_RULE = (
     "trace each beam with Bresenham from the robot's cell to its end cell: l_free for the cells "
-    "before the end, l_occ for the hit cell (valid readings only); sum over the beams, drop "
-    "cells outside the grid, then clamp"
+    "before the end, l_occ for the hit cell (valid readings up to params.usable_range only); "
+    "sum over the beams, drop cells outside the grid, then clamp"
 )
 OUTSIDE_HINT = (
     "cells outside the grid must be dropped (a beam may leave the map): keep only "
@@ -696,7 +749,8 @@ def _scan_check(fn: Fn, name: str) -> None:
                 expected,
                 _crash(exc),
                 "nan and -inf readings carry no hit and change nothing: skip them; +inf means no "
-                "return, traced to range_max (check the reading before computing its end point)",
+                "return, traced to min(range_max, params.usable_range) (check the reading before "
+                "computing its end point)",
             ) from None
         raise
     got = _map_result(got, case, expected)
@@ -728,6 +782,18 @@ def check_scan_turned(fn: Fn) -> None:
 def check_scan_invalid(fn: Fn) -> None:
     """LaserScan semantics, one beam of each kind."""
     _scan_check(fn, "invalid_and_no_return")
+
+
+@public_check(
+    "integrate_scan",
+    "params.usable_range (2 m, range_max 4 m): a hit beyond it is traced free up to it, nothing "
+    "occupied; a no-return only up to it; a hit exactly at it is a hit; beyond range_max it "
+    "changes nothing",
+)
+def check_scan_usable_range(fn: Fn) -> None:
+    """GMapping's maxUrange: beams trusted only up to the usable range."""
+    for name in ("usable_range", "usable_beyond_range_max"):
+        _scan_check(fn, name)
 
 
 @public_check(

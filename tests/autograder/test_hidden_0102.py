@@ -37,9 +37,14 @@ scan: seed end clamp to the positive   scan_leaving_grid
 edge; end clipped into the grid
 scan: seed +-50 clamp; seed guarded    scan_clamp
 add; clamp before summing; per beam
-scan: max range makes a hit;           scan_no_return
+scan: max range makes a hit;           scan_no_return, scan_usable_range
 no-return readings skipped
 scan: range_min ignored                scan_invalid_readings
+scan: usable range ignored; hit beyond scan_usable_range
+it occupied (at it, at the reading);
+beyond it skipped; ``r < usable``;
+no-return to range_max, or to a usable
+range past range_max
 scan: map modified in place            scan_new_array
 build_map: starts at 0                 build_map_prior
 build_map: odometry poses              build_map_poses_and_order
@@ -103,6 +108,7 @@ SCAN = {
     "test_scan_valid_readings",
     "test_scan_invalid_readings",
     "test_scan_no_return",
+    "test_scan_usable_range",
     "test_scan_leaving_grid",
     "test_scan_clamp",
     "test_scan_new_array",
@@ -411,8 +417,8 @@ def integrate_scan(logodds, grid, pose, ranges, geometry, params):
 _SCAN_DEFAULTS = {
     "copy": "np.array(logodds, dtype=float)",
     "skip": "not r >= geometry.range_min",  # nan, -inf, too short
-    "hit": "r <= geometry.range_max",
-    "dist": "r if hit else geometry.range_max",
+    "hit": "r <= min(geometry.range_max, params.usable_range)",
+    "dist": "r if hit else min(geometry.range_max, params.usable_range)",
     "end_fix": "pass",
     "increments_fix": "pass",
     "update": "out[iy, ix] += v",
@@ -495,12 +501,55 @@ WRONG_SCAN = {
         ALL_BUT_NEW,
     ),
     "max_range_makes_a_hit": (
-        scan_variant(hit="True", dist="min(r, geometry.range_max)"),
-        {"test_scan_no_return"},
+        scan_variant(hit="True", dist="min(r, geometry.range_max, params.usable_range)"),
+        {"test_scan_no_return", "test_scan_usable_range"},
     ),
     "no_return_skipped": (
         scan_variant(skip="not geometry.range_min <= r <= geometry.range_max"),
-        {"test_scan_no_return"},
+        {"test_scan_no_return", "test_scan_usable_range"},
+    ),
+    "usable_range_ignored": (
+        scan_variant(hit="r <= geometry.range_max", dist="r if hit else geometry.range_max"),
+        {"test_scan_usable_range"},
+    ),
+    "beyond_usable_occupied_at_it": (
+        scan_variant(
+            hit="r <= geometry.range_max",
+            dist="min(r, params.usable_range) if hit else "
+            "min(geometry.range_max, params.usable_range)",
+        ),
+        {"test_scan_usable_range"},
+    ),
+    "beyond_usable_occupied_at_the_reading": (
+        scan_variant(
+            hit="r <= geometry.range_max",
+            dist="r if hit else min(geometry.range_max, params.usable_range)",
+        ),
+        {"test_scan_usable_range"},
+    ),
+    "beyond_usable_skipped": (
+        scan_variant(
+            skip="not r >= geometry.range_min or params.usable_range < r <= geometry.range_max"
+        ),
+        {"test_scan_usable_range"},
+    ),
+    "usable_range_exclusive": (
+        scan_variant(hit="r <= geometry.range_max and r < params.usable_range"),
+        {"test_scan_usable_range"},
+    ),
+    "no_return_to_range_max": (
+        scan_variant(
+            dist="r if hit else (params.usable_range if r <= geometry.range_max "
+            "else geometry.range_max)"
+        ),
+        {"test_scan_usable_range"},
+    ),
+    "no_return_to_a_usable_range_past_range_max": (
+        scan_variant(
+            dist="r if hit else (params.usable_range if np.isfinite(params.usable_range) "
+            "else geometry.range_max)"
+        ),
+        {"test_scan_usable_range"},
     ),
     "range_min_ignored": (
         scan_variant(skip="np.isnan(r) or r == -np.inf"),

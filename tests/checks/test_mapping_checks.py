@@ -52,7 +52,7 @@ def test_reference_passes_every_check(name: str) -> None:
     fn = getattr(ref01, name, None) or getattr(ref02, name)
     report = run_checks(fn)
     assert report.passed, str(report)
-    assert 4 <= len(report.results) == len(registered(name)) <= 8
+    assert 4 <= len(report.results) == len(registered(name)) <= 9
 
 
 @pytest.mark.parametrize("name", NB01 + NB02)
@@ -152,17 +152,18 @@ def test_fixture_traversals_are_the_cells_the_segment_crosses() -> None:
 
 
 def oracle_beams(case: om.MapCase) -> list[dict[str, Any]]:
-    """Trace a case's beams from the LaserScan semantics with exact_line."""
+    """Trace a case's beams from the LaserScan semantics and the usable range with exact_line."""
     g, geo, (x, y, th) = case.grid, case.geometry, case.pose
     org = [g.origin_x, g.origin_y]
     c0 = exact_cell([x, y], org, g.resolution)
+    usable = case.params.usable_range
     out = []
     for i, r in enumerate(case.ranges):
         a = th + geo.angle_min + i * geo.angle_increment
         if math.isfinite(r) and geo.range_min <= r <= geo.range_max:
-            kind, d = "hit", r
+            kind, d = ("hit", r) if r <= usable else ("beyond_usable", usable)
         elif r > geo.range_max:
-            kind, d = "no_return", geo.range_max
+            kind, d = "no_return", min(geo.range_max, usable)
         else:
             out.append({"kind": "invalid", "cells": []})
             continue
@@ -596,6 +597,7 @@ def make_integrate(**bug: bool) -> Fn:
         if not bug.get("in_place"):
             lo = lo.copy()
         p = MappingParams() if bug.get("default_params") else params
+        usable = math.inf if bug.get("usable_ignored") else float(p.usable_range)
         h, w = grid.shape
         x, y, th = (float(v) for v in pose)
         org = (grid.origin_x, grid.origin_y)
@@ -619,11 +621,22 @@ def make_integrate(**bug: bool) -> Fn:
             )
             valid = math.isfinite(r) and geometry.range_min <= r and top
             no_return = not valid and r >= geometry.range_max
+            within = r < usable if bug.get("usable_exclusive") else r <= usable
+            beyond = valid and not within  # a valid reading beyond the usable range
             if bug.get("robot_outside_skipped") and not (0 <= c0[0] < w and 0 <= c0[1] < h):
                 continue
             if not (valid or no_return) or (no_return and bug.get("no_return_ignored")):
                 continue
-            d = r if valid else geometry.range_max
+            if beyond and bug.get("beyond_usable_skipped"):
+                continue
+            if valid:
+                d = r if within or bug.get("beyond_trusted") or bug.get("beyond_full") else usable
+            elif bug.get("no_return_to_range_max"):
+                d = geometry.range_max
+            elif bug.get("no_return_to_usable"):  # forgets the min with range_max
+                d = usable if math.isfinite(usable) else geometry.range_max
+            else:
+                d = min(geometry.range_max, usable)
             c1 = cell(x + d * math.cos(a), y + d * math.sin(a))
             if bug.get("clamped_to_edge"):
                 c1 = [min(max(c1[0], 0), w - 1), min(max(c1[1], 0), h - 1)]
@@ -632,7 +645,9 @@ def make_integrate(**bug: bool) -> Fn:
             cells = exact_line(*c0, *c1)
             if bug.get("endpoint_excluded"):
                 cells = cells[:-1]
-            hit = valid or (no_return and bool(bug.get("no_return_hit")))
+            hit = (valid and not beyond) or (no_return and bool(bug.get("no_return_hit")))
+            if beyond and (bug.get("beyond_trusted") or bug.get("beyond_hit_at_usable")):
+                hit = True
             if bug.get("seed_uncleared"):
                 vector.extend(cells)
                 cells = vector
@@ -682,6 +697,14 @@ WRONG_SCANS = [
     ("per_beam_clamp", "not after each beam"),
     ("no_clamp", "clamp the result to [params.l_min, params.l_max]"),
     ("default_params", "not fixed numbers"),
+    ("usable_ignored", "use params.usable_range: a beam is trusted only up to it"),
+    ("beyond_trusted", "a hit beyond the usable range was marked occupied"),
+    ("beyond_hit_at_usable", "a hit beyond the usable range was marked occupied (at the usable"),
+    ("beyond_full", "trusted only up to it: trace it free up to usable_range, not up to the"),
+    ("beyond_usable_skipped", "a valid reading beyond params.usable_range is not invalid"),
+    ("no_return_to_range_max", "the no-return beam was traced to range_max, not to the usable"),
+    ("no_return_to_usable", "a usable range beyond range_max changes nothing"),
+    ("usable_exclusive", "exactly at params.usable_range is a hit"),
     ("heading_ignored", "ignore the robot's heading"),
     ("origin_forgotten", "counted from the grid's origin"),
     ("in_place", "work on a copy"),

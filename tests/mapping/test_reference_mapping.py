@@ -7,7 +7,9 @@ Oracles (written here, sharing no code with ``solutions``):
   in the minor coordinate" on every line;
 * ``grid_traversal``: dense sampling of the segment (samples within 1e-9 m of a cell border
   skipped) plus an exact segment/cell clip (Liang-Barsky);
-* ``integrate_scan``: a plain per-beam, per-cell Python loop;
+* ``integrate_scan``: a plain per-beam, per-cell Python loop, with the usable range
+  (``MappingParams.usable_range``) applied per beam; on the Intel log, the distance of every
+  touched cell to the nearest scan pose (``scipy.spatial.cKDTree``);
 * map quality: the worlds' ground-truth rasters (``labkit.world.raster.occupancy_raster``) for
   the shipped simulated runs, and wall-shape statistics for the Intel Research Lab log.
 """
@@ -90,11 +92,16 @@ def naive_integrate_scan(logodds, grid, pose, ranges, geometry, params):
     angles = geometry.angles()
     res, ox, oy = grid.resolution, grid.origin_x, grid.origin_y
     c0 = (math.floor((x - ox) / res), math.floor((y - oy) / res))
+    usable = params.usable_range
     for i, r in enumerate(float(v) for v in ranges):
         if math.isnan(r) or r == -math.inf or r < geometry.range_min:
             continue  # no information
-        hit = r <= geometry.range_max
-        dist = r if hit else geometry.range_max
+        if r <= geometry.range_max:  # valid: a hit, unless beyond the usable range
+            hit = r <= usable
+            dist = r if hit else usable
+        else:  # no return: nothing within range_max, trusted up to the usable range
+            hit = False
+            dist = min(geometry.range_max, usable)
         a = theta + angles[i]
         end = np.array([x + dist * np.cos(a), y + dist * np.sin(a)])
         c1 = (math.floor((end[0] - ox) / res), math.floor((end[1] - oy) / res))
@@ -387,6 +394,57 @@ def test_integrate_scan_reading_kinds() -> None:
     assert scan(0.6, x=0.2)[:2] == [o, 0.0]
 
 
+@pytest.mark.parametrize("usable", [0.1, 0.9, 1.7, 2.6, 3.0, 4.5])
+def test_integrate_scan_usable_range_matches_naive_loop(usable: float) -> None:
+    """Below range_min, between, exactly range_max, beyond it; readings exactly at it too."""
+    rng = np.random.default_rng(round(usable * 10))
+    grid = GridSpec(resolution=0.1, width=71, height=63, origin_x=-3.4, origin_y=-3.1)
+    params = MappingParams(l_min=-3.0, l_max=4.0, usable_range=usable)
+    left, right, bottom, top = grid.extent()
+    for k in range(20):
+        logodds = rng.uniform(-3.0, 4.0, size=grid.shape)
+        xy = rng.uniform([left, bottom], [right, top]) if k % 4 else np.array([right + 0.5, 0.0])
+        pose = np.array([*xy, rng.uniform(-math.pi, math.pi)])
+        ranges = _random_ranges(rng, GEOMETRY.n_beams)
+        ranges[rng.uniform(size=ranges.size) < 0.05] = usable  # exactly at it: a hit if valid
+        out = integrate_scan(logodds, grid, pose, ranges, GEOMETRY, params)
+        expected = naive_integrate_scan(logodds, grid, pose, ranges, GEOMETRY, params)
+        np.testing.assert_allclose(out, expected, rtol=0, atol=1e-9)
+
+
+def test_integrate_scan_usable_range_reading_kinds() -> None:
+    grid = GridSpec(resolution=1.0, width=10, height=1)
+    geo = ScanGeometry(angle_min=0.0, angle_increment=0.0, n_beams=1, range_min=0.5, range_max=6.0)
+    zero = np.zeros(grid.shape)
+    f, o = round(MappingParams().l_free, 4), round(MappingParams().l_occ, 4)
+
+    def scan(r: float, usable: float) -> list[float]:
+        p = MappingParams(usable_range=usable)
+        return integrate_scan(zero, grid, (0.5, 0.5, 0.0), [r], geo, p)[0].round(4).tolist()
+
+    assert scan(2.0, 3.0) == [f, f, o] + [0.0] * 7  # within the usable range: a hit
+    assert scan(3.0, 3.0) == [f, f, f, o] + [0.0] * 6  # exactly at it: a hit
+    assert scan(5.0, 3.0) == [f] * 4 + [0.0] * 6  # beyond it: free up to 3 m, last cell too
+    assert scan(np.inf, 3.0) == [f] * 4 + [0.0] * 6  # no return: free up to 3 m
+    assert scan(8.0, 3.0) == [f] * 4 + [0.0] * 6  # finite above range_max: the same
+    assert scan(np.inf, 7.5) == [f] * 7 + [0.0] * 3  # beyond range_max: up to range_max only
+    assert scan(5.0, 0.2) == [f] + [0.0] * 9  # shorter than range_min: the robot's cell
+    for nothing in (np.nan, -np.inf, 0.3):
+        assert scan(nothing, 3.0) == [0.0] * 10
+
+
+def test_a_usable_range_beyond_every_reading_changes_nothing() -> None:
+    """usable_range >= range_max gives the default's map bit for bit (build_map too)."""
+    log = load_log(LOGS_DIR / "lab_room_lidar.npz")
+    grid = GridSpec(resolution=0.05, width=180, height=150, origin_x=-3.0, origin_y=-2.0)
+    rmax = log.scan_geometry.range_max
+    default = build_map(log, grid, MappingParams())
+    for usable in (rmax, rmax + 1e-9, 1e6, math.inf):
+        params = MappingParams(usable_range=usable)
+        np.testing.assert_array_equal(build_map(log, grid, params), default)
+    assert MappingParams(usable_range=math.inf) == MappingParams()
+
+
 def test_integrate_scan_sums_beams_and_clamps() -> None:
     grid = GridSpec(resolution=1.0, width=5, height=5)
     geo = ScanGeometry(angle_min=0.0, angle_increment=0.001, n_beams=3, range_min=0.1, range_max=9)
@@ -527,3 +585,30 @@ def test_intel_map_has_thin_connected_walls() -> None:
     long_runs = sizes[sizes >= 20].sum() / n_occupied
     assert long_runs >= 0.8, f"only {long_runs:.3f} of occupied cells in runs of >= 1 m"
     assert sizes.max() >= 1000, f"largest wall run only {sizes.max()} cells"
+
+
+def test_intel_map_with_a_usable_range_touches_nothing_beyond_it() -> None:
+    """On the Intel log, with a usable range of 15 m no cell farther than that from every scan
+    pose changes (plus two cells: a Bresenham cell lies within half a cell of the beam, and the
+    beam starts from the robot's cell, not its position); without it, thousands do (the no-return
+    readings traced to 80 m)."""
+    from scipy.spatial import cKDTree
+
+    from labkit.world.carmen import read_carmen
+
+    log = read_carmen(INTEL_LOG)
+    xy = log.scan_pose[:, :2]
+    grid = GridSpec.covering(*(xy.min(axis=0) - 20), *(xy.max(axis=0) + 20), resolution=0.05)
+    tree = cKDTree(xy)
+    iy, ix = np.indices(grid.shape)
+    centres = np.column_stack(
+        [grid.origin_x + (ix.ravel() + 0.5) * 0.05, grid.origin_y + (iy.ravel() + 0.5) * 0.05]
+    )
+    distance = tree.query(centres)[0].reshape(grid.shape)
+    usable = 15.0
+    limit = usable + 2 * grid.resolution
+    touched = build_map(log, grid, MappingParams(usable_range=usable)) != 0.0
+    assert touched.sum() > 100_000
+    assert distance[touched].max() <= limit, f"a cell {distance[touched].max():.2f} m away"
+    touched_default = build_map(log, grid, MappingParams()) != 0.0
+    assert (distance[touched_default] > limit).sum() > 10_000
