@@ -3,7 +3,8 @@
 :func:`run_notebook` executes a notebook in *this* process and hands back its namespace: for
 trusted notebooks (the kit's own tests, ``grade_notebook(..., isolation="inprocess")``).
 Students' submissions run in :mod:`autograder.jail` instead, which reuses :func:`code_of` (the
-magic neutralisation) and the same cell-by-cell semantics in a separate, limited process.
+magic neutralisation, :mod:`autograder.magics`) and the same cell-by-cell semantics in a
+separate, limited process.
 
 Examples
 --------
@@ -30,7 +31,6 @@ import json
 import os
 import re
 import sys
-import tokenize
 import traceback
 import warnings
 from collections.abc import Iterator
@@ -41,6 +41,7 @@ from typing import Any
 import nbformat
 import numpy as np
 
+from autograder.magics import code_of
 from labkit.exercises import METADATA_KEY
 
 __all__ = [
@@ -61,14 +62,6 @@ MESSAGE_LIMIT = 500
 OUTPUT_LIMIT = 10_000
 """Longest captured stdout/stderr kept for one run, characters (feedback only, never parsed)."""
 
-# Cell magics whose body is Python that IPython runs in the user namespace: keep the body.
-_PYTHON_BODY_CELL_MAGICS = frozenset({"time", "capture", "prun"})
-_LINE_MAGIC = re.compile(r"^(?P<indent>[ \t]*)(?P<magic>(?:%|!)(?!=).*)$")
-_ASSIGNED_MAGIC = re.compile(
-    r"^(?P<indent>[ \t]*)(?P<target>[A-Za-z_][\w.]*(?:\s*,\s*[A-Za-z_][\w.]*)*)\s*="
-    r"\s*(?P<magic>(?:%|!)(?!=).*)$"
-)
-_HELP = re.compile(r"^(?P<indent>[ \t]*)(?P<magic>\?{0,2}[A-Za-z_][\w.]*\?{0,2})\s*$")
 _CELL_FILENAME = re.compile(r"^<notebook cell (\d+)>$")
 
 
@@ -216,98 +209,6 @@ def exercise_cells(nb: nbformat.NotebookNode) -> dict[str, nbformat.NotebookNode
             )
         found[name], where[name] = cell, index
     return found
-
-
-def code_of(cell: nbformat.NotebookNode | dict[str, Any] | str) -> str:
-    """The Python source of a code cell, with IPython magics and shell escapes neutralised.
-
-    Line magics (``%matplotlib inline``), shell escapes (``!pip install x``, ``files = !ls``),
-    help requests (``np.mean?``) and cell magics (``%%bash``) never run: each such line becomes
-    ``pass`` (or ``target = None``) plus a comment, so line numbers stay those of the cell.
-    Python that IPython would run once is kept: the statement of ``%time STMT`` and the body of
-    ``%%time``, ``%%capture`` and ``%%prun`` cells. Lines that continue an open bracket, string
-    or backslash are never taken for magics, and a cell that already compiles as Python is
-    returned unchanged.
-
-    Parameters
-    ----------
-    cell : notebook cell, dict or str
-        A cell (its ``source``) or a source string.
-
-    Returns
-    -------
-    str
-        Python source with as many lines as the cell.
-
-    Examples
-    --------
-    >>> print(code_of("%matplotlib inline\\n!touch /tmp/x\\nfiles = !ls\\nx = 1"))
-    pass  # labkit: not run: %matplotlib inline
-    pass  # labkit: not run: !touch /tmp/x
-    files = None  # labkit: not run: !ls
-    x = 1
-    """
-    source = cell if isinstance(cell, str) else cell.get("source", "")
-    if not isinstance(source, str):
-        source = "".join(source)
-    try:
-        compile(source, "<cell>", "exec", dont_inherit=True)
-    except SyntaxError:
-        pass
-    except (ValueError, OverflowError):  # null bytes and the like: leave it to the runner
-        return source
-    else:
-        return source
-    lines = source.split("\n")
-    first = next((i for i, line in enumerate(lines) if line.strip()), None)
-    if first is not None and lines[first].lstrip().startswith("%%"):
-        magic = lines[first].strip()
-        name = magic[2:].split(maxsplit=1)[0] if len(magic) > 2 else ""
-        lines[first] = f"pass  # labkit: not run: {magic}"
-        if name not in _PYTHON_BODY_CELL_MAGICS:
-            lines[first + 1 :] = [f"# {line}" if line else "" for line in lines[first + 1 :]]
-            return "\n".join(lines)
-    out: list[str] = []
-    continued = False  # the previous neutralised line ended with a backslash
-    for line in lines:
-        if continued:
-            out.append(f"# {line}")
-            continued = line.rstrip().endswith("\\")
-            continue
-        new = _neutralise(line)
-        if new is not line and _inside_statement(out):
-            new = line  # e.g. "  % 2)" continuing an expression, or a line of a docstring
-        if new is not line:
-            continued = line.rstrip().endswith("\\")
-        out.append(new)
-    return "\n".join(out)
-
-
-def _inside_statement(lines: list[str]) -> bool:
-    """Whether ``lines`` end inside an open bracket, string or backslash continuation."""
-    text = "\n".join(lines) + "\n"
-    try:
-        for _ in tokenize.generate_tokens(io.StringIO(text).readline):
-            pass
-    except tokenize.TokenError:
-        return True
-    except SyntaxError:  # some other problem (indentation): not ours to judge
-        return False
-    return False
-
-
-def _neutralise(line: str) -> str:
-    """``line`` itself when it is plain Python, else its harmless replacement."""
-    if m := _ASSIGNED_MAGIC.match(line):
-        return f"{m['indent']}{m['target']} = None  # labkit: not run: {m['magic'].strip()}"
-    if m := _LINE_MAGIC.match(line):
-        magic = m["magic"].strip()
-        if magic.startswith("%time ") and magic[6:].strip():  # %time STMT runs STMT, once
-            return f"{m['indent']}{magic[6:].strip()}  # labkit: was %time"
-        return f"{m['indent']}pass  # labkit: not run: {magic}"
-    if "?" in line and (m := _HELP.match(line)):
-        return f"{m['indent']}pass  # labkit: not run: {m['magic'].strip()}"
-    return line
 
 
 def cell_filename(index: int) -> str:
