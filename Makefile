@@ -48,7 +48,8 @@ lecture: solve
 
 test: $(STAMP) lint solve
 	MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) tests labkit solutions
-	MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) --dist loadfile --nbval-lax --nbval-current-env notebooks build/solved
+	MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) --dist loadfile --nbval-lax --nbval-current-env \
+		--nbval-cell-timeout=300 notebooks build/solved
 
 test-fast: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest -n $(JOBS) -x tests labkit solutions

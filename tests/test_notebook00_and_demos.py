@@ -260,4 +260,7 @@ def test_notebook00_uses_the_demo_and_the_shipped_log() -> None:
     source = "\n".join(c.source for c in nbformat.read(NOTEBOOK, as_version=4).cells)
     assert "drive_demo(" in source
     assert "lab_room_kinect.npz" in source and "LOGS_DIR" in source
-    assert "intel-corrected.log.gz" in source
+    assert "read_carmen(INTEL_LOG)" in source  # the Intel log, from the kit's own data
+    from labkit.data import INTEL_LOG
+
+    assert INTEL_LOG.name == "intel-corrected.log.gz" and INTEL_LOG.is_file()

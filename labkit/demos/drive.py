@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from labkit.demos.display import display_png, figure_png
+from labkit.demos.display import figure_png, show_png
 from labkit.plotting import draw_robot, draw_scan, draw_trajectory, draw_world
 from labkit.scan import ScanGeometry
 from labkit.world.robot import RobotConfig
@@ -308,9 +308,7 @@ class DriveDemo:
         self.status.value = (
             f"t = {self.session.t:.1f} s, pose = ({x:.2f} m, {y:.2f} m, {th:.2f} rad)"
         )
-        self.output.clear_output(wait=True)
-        with self.output:
-            display_png(png)
+        show_png(self.output, png)
 
 
 def drive_demo(

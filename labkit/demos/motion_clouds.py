@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.demos.display import display_png, figure_png
+from labkit.demos.display import figure_png, show_frame
 
 if TYPE_CHECKING:
     import ipywidgets
@@ -352,10 +352,7 @@ class MotionCloudsWidget:
 
     def redraw(self) -> None:
         """Redraw the figure in the output area."""
-        self.output.clear_output(wait=True)
-        with self.output:  # attempt()'s "not implemented yet" line lands here too
-            png = self.render()
-            display_png(png)
+        png = show_frame(self.output, self.render)  # attempt()'s "not implemented" line too
         self.last_png = png
         self.frames += 1
 

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.demos.display import display_png, figure_png
+from labkit.demos.display import figure_png, show_frame
 
 if TYPE_CHECKING:
     import ipywidgets
@@ -269,17 +269,17 @@ class ResamplingWheelWidget:
         fig.subplots_adjust(left=0.02, right=0.98, bottom=0.13, top=0.9, wspace=0.15)
         return figure_png(fig)
 
+    def _frame(self) -> bytes:
+        if self.wheel.indices is None:  # the stub: one line above the (empty) wheel
+            name = getattr(self.wheel.resampler, "__name__", "resampler")
+            print(NOT_IMPLEMENTED.format(name=name))
+        return self.render()
+
     def redraw(self) -> None:
         """Redraw the figure in the output area."""
-        png = self.render()
+        png = show_frame(self.output, self._frame)
         self.last_png = png
         self.frames += 1
-        self.output.clear_output(wait=True)
-        with self.output:
-            if self.wheel.indices is None:
-                name = getattr(self.wheel.resampler, "__name__", "resampler")
-                print(NOT_IMPLEMENTED.format(name=name))
-            display_png(png)
 
 
 def resampling_wheel_demo(

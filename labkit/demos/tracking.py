@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from labkit.angles import normalize_angle
-from labkit.demos.display import display_png, figure_png
+from labkit.demos.display import figure_png, show_frame
 from labkit.filtering import FilterParams
 from labkit.world.log import RunLog
 
@@ -400,10 +400,7 @@ class TrackerWidget:
 
     def redraw(self) -> None:
         """Redraw the figure in the output area (running the filter first if needed)."""
-        self.output.clear_output(wait=True)
-        with self.output:  # "... is not implemented yet" lands here
-            png = self.render()
-            display_png(png)
+        png = show_frame(self.output, self.render)  # "... is not implemented yet" too
         self.last_png = png
         self.frames += 1
         result = self.tracker.run()

@@ -406,8 +406,10 @@ def test_every_stub_notebook_scores_zero(release: Path) -> None:
 
 _REPO_ENTRIES = ("labkit", "solutions", "autograder", "__editable__", "__pycache__")
 
+# Each cell is timed: one that waits out most of its timeout and then goes on is the headless
+# widget stall (nbclient's lost wake-up, see labkit.demos.display), never a slow cell here.
 _RUN_NOTEBOOK = """
-import json, sys
+import json, sys, time
 import nbformat
 from nbclient import NotebookClient
 
@@ -420,9 +422,17 @@ probe = nbformat.v4.new_code_cell(
     "    'autograder': importlib.util.find_spec('autograder') is not None}))"
 )
 nb.cells.append(probe)
+starts, slow = {}, []
+def _start(cell, cell_index, **_):
+    starts[cell_index] = time.monotonic()
+def _done(cell, cell_index, **_):
+    if time.monotonic() - starts[cell_index] > 60:
+        slow.append(cell_index)
 NotebookClient(
-    nb, kernel_name="python3", timeout=90, resources={"metadata": {"path": cwd}}
+    nb, kernel_name="python3", timeout=90, resources={"metadata": {"path": cwd}},
+    on_cell_execute=_start, on_cell_executed=_done,
 ).execute()
+assert not slow, f"cells {slow} waited for their 90 s timeout (a headless widget stall)"
 nbformat.write(nb, executed)
 print(probe.outputs[0]["text"].strip().splitlines()[-1])
 """
