@@ -24,7 +24,11 @@ A rerun resumes: a student whose ``record.json`` matches their current files (a 
 names and contents) and the grader's settings is not graded again, unless ``regrade``. A crash,
 a timeout or a missing function fails only the tests it touches; an unreadable notebook fails
 that notebook only, with the reason in the feedback; a file larger than
-:data:`MAX_NOTEBOOK_MB` is refused unread. A grading process that dies (in the fallback jail a
+:data:`MAX_NOTEBOOK_MB`, a symbolic link (to another student's notebook, say), a FIFO or a
+device is refused unread (:mod:`autograder.intake`). Two submission folders never become one
+student (:func:`student_ids`), files handed in identically by several students are listed in
+the summary, and ``grades.csv`` and the summary are rewritten as each student finishes. A
+grading process that dies (in the fallback jail a
 student cannot kill it, but memory can run out) never aborts the batch: the students in flight
 with it are graded again, each alone in a fresh process, and only the one whose process dies
 again is listed as not graded.
@@ -32,11 +36,8 @@ again is listed as not graded.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import hashlib
-import html
-import io
 import json
 import multiprocessing
 import os
@@ -50,17 +51,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from autograder.grade import (
-    MAX_NOTEBOOK_MB,
-    GradingError,
-    check_size,
-    grade_jailed,
-    hidden_test_file,
-    identify_notebook,
-)
+from autograder.grade import GradingError, grade_jailed, hidden_test_file, prepare_notebook
+from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, find_notebooks, sha256_of
 from autograder.jail import JailHost, Limits
-from autograder.notebook import NotebookError, read_notebook
-from labkit.exercises import CATALOGUE, exercises_in
+from autograder.notebook import NotebookError
+from autograder.reports import (
+    NOTEBOOKS,
+    feedback_html,
+    feedback_markdown,
+    grades_csv,
+    gradescope_results,
+    summary,
+    summary_markdown,
+    totals,
+)
 
 __all__ = [
     "MAX_NOTEBOOK_MB",
@@ -74,35 +78,72 @@ __all__ = [
 RECORD_FORMAT = 1
 """Version of ``record.json``; a record of another format is regraded."""
 
-NOTEBOOKS = tuple(dict.fromkeys(e.notebook for e in CATALOGUE))
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
 @dataclass(frozen=True)
 class Submission:
-    """One student's files: ``student`` (a safe id) and their notebook ``files``."""
+    """One student's files.
+
+    Attributes
+    ----------
+    student : str
+        A safe, distinct id (letters, digits, ``._-``; see :func:`student_ids`).
+    files : tuple of Path
+        Their notebook files (links and special files included: grading refuses them).
+    name : str
+        The folder name or file-name prefix the submission came by (``student`` if the same).
+    problems : tuple of str
+        What was refused before grading (a student folder that is a link, say).
+    """
 
     student: str
     files: tuple[Path, ...]
+    name: str = ""
+    problems: tuple[str, ...] = ()
 
     def digest(self) -> str:
-        """SHA-256 over the files' names and contents (read in chunks: files may be huge)."""
+        """SHA-256 over the files' names and contents, read as grading reads them."""
         h = hashlib.sha256()
         for f in self.files:
-            h.update(f.name.encode() + b"\0")
-            one = hashlib.sha256()
-            try:
-                with f.open("rb") as stream:
-                    for chunk in iter(lambda: stream.read(1 << 20), b""):
-                        one.update(chunk)
-            except OSError as exc:  # unreadable: graded as such, and regraded next time
-                one.update(f"unreadable: {exc}".encode())
-            h.update(one.digest())
+            h.update(f.name.encode() + b"\0" + (sha256_of(f) or "refused").encode())
+        for problem in self.problems:
+            h.update(problem.encode() + b"\0")
         return h.hexdigest()
 
 
 def _safe_id(name: str) -> str:
     return _SAFE.sub("_", name).strip("._-") or "student"
+
+
+def student_ids(names: Iterable[str]) -> dict[str, str]:
+    """A distinct safe id for each submission name: ``{name: id}``.
+
+    A name that is already safe is its own id. Any other gets the safe form plus a short hash
+    of the name (``-victim`` -> ``victim-1b2c3d4e``), so that names which become the same once
+    made safe (``-victim``, ``_victim``, `` victim``) never merge with each other or with the
+    real ``victim``; the hash grows in the (crafted) case of a clash with a safe name.
+
+    Examples
+    --------
+    >>> ids = student_ids(["victim", "-victim", "_victim"])
+    >>> ids["victim"], len(set(ids.values()))
+    ('victim', 3)
+    """
+    names = sorted(set(names))
+    ids = {n: n for n in names if _safe_id(n) == n}
+    taken = set(ids.values())
+    for n in names:
+        if n in ids:
+            continue
+        digest = hashlib.sha256(n.encode("utf-8", "surrogateescape")).hexdigest()
+        for length in (8, 16, 64):
+            candidate = f"{_safe_id(n)}-{digest[:length]}"
+            if candidate not in taken:
+                break
+        ids[n] = candidate
+        taken.add(candidate)
+    return ids
 
 
 def _split_name(stem: str) -> tuple[str, str | None]:
@@ -118,6 +159,10 @@ def _split_name(stem: str) -> tuple[str, str | None]:
 def discover(folder: str | os.PathLike[str]) -> list[Submission]:
     """The submissions of a class folder (see the module docs), sorted by student.
 
+    Nothing is followed through a link: a student folder that is a symbolic link is refused
+    (its submission lists why), and every ``*.ipynb`` entry is kept for grading to refuse or
+    read (:mod:`autograder.intake`).
+
     Raises
     ------
     NotebookError
@@ -126,19 +171,36 @@ def discover(folder: str | os.PathLike[str]) -> list[Submission]:
     folder = Path(folder)
     if not folder.is_dir():
         raise NotebookError(f"{folder}: not a folder of submissions")
-    by_student: dict[str, list[Path]] = {}
+    files: dict[str, list[Path]] = {}
+    problems: dict[str, list[str]] = {}
     for entry in sorted(folder.iterdir()):
         if entry.name.startswith("."):
             continue
-        if entry.is_dir():
-            files = sorted(p for p in entry.rglob("*.ipynb") if ".ipynb_checkpoints" not in p.parts)
-            by_student.setdefault(_safe_id(entry.name), []).extend(files)
+        if entry.is_symlink() and entry.suffix != ".ipynb":
+            problems.setdefault(entry.name, []).append(
+                f"{entry.name}/: the submission folder is a symbolic link; refused unread"
+            )
+            files.setdefault(entry.name, [])
+        elif entry.is_dir() and not entry.is_symlink():
+            found = find_notebooks(entry)
+            files.setdefault(entry.name, []).extend(found.notebooks)
+            for rel in found.refused:
+                problems.setdefault(entry.name, []).append(
+                    f"{rel}/: a symbolic link to a folder; refused unread"
+                )
         elif entry.suffix == ".ipynb":
             student, _ = _split_name(entry.stem)
-            by_student.setdefault(_safe_id(student), []).append(entry)
-    if not by_student:
+            files.setdefault(student, []).append(entry)
+    if not files:
         raise NotebookError(f"{folder}: no notebooks (.ipynb) and no student folders in it")
-    return [Submission(s, tuple(f)) for s, f in sorted(by_student.items())]
+    ids = student_ids(files)
+    return sorted(
+        (
+            Submission(ids[name], tuple(paths), name, tuple(problems.get(name, ())))
+            for name, paths in files.items()
+        ),
+        key=lambda sub: sub.student,
+    )
 
 
 # ----------------------------------------------------------------------------- atomic files
@@ -158,9 +220,13 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 # ----------------------------------------------------------------------------- one student
-def _settings_key(limits: Limits, hidden_dir: Path | None) -> str:
+def _settings_key(
+    limits: Limits, hidden_dir: Path | None, student_timeout: float | None = None
+) -> str:
     """What else decides a grade: the limits and the hidden tests' contents."""
     h = hashlib.sha256(json.dumps(dataclasses.asdict(limits), sort_keys=True).encode())
+    if student_timeout is not None:
+        h.update(f"student_timeout={student_timeout!r}".encode())
     for nb in NOTEBOOKS:
         try:
             h.update(hidden_test_file(nb, hidden_dir).read_bytes())
@@ -176,22 +242,28 @@ def grade_student(
     hidden_dir: Path | None,
     sandbox: bool | None,
     settings: str,
+    student_timeout: float | None = None,
 ) -> dict[str, Any]:
     """Grade one student's notebooks, write their record and feedback; the record.
 
     All of the student's notebooks run in one sandbox (:class:`~autograder.jail.JailHost`),
     each in a fresh worker forked from it, so the kit is imported once per student.
+    ``student_timeout``: seconds of wall time for all of the student's notebooks; what is not
+    done by then fails as a timeout, and the notebooks not started are listed as not graded.
     """
     t0 = time.monotonic()
+    deadline = None if student_timeout is None else t0 + student_timeout
     with JailHost(limits, sandbox=sandbox) as host:
-        notebooks, problems = _grade_files(sub, limits, hidden_dir, host)
+        notebooks, problems = _grade_files(sub, limits, hidden_dir, host, deadline)
     record = {
         "format": RECORD_FORMAT,
         "student": sub.student,
+        "name": sub.name or sub.student,
         "digest": sub.digest(),
         "settings": settings,
         "notebooks": notebooks,
-        "problems": problems,
+        "problems": [*sub.problems, *problems],
+        "file_hashes": [[f.name, h] for f in sub.files if (h := sha256_of(f)) is not None],
         "seconds": round(time.monotonic() - t0, 3),
     }
     folder = out / "students" / sub.student
@@ -203,19 +275,26 @@ def grade_student(
 
 
 def _grade_files(
-    sub: Submission, limits: Limits, hidden_dir: Path | None, host: JailHost
+    sub: Submission,
+    limits: Limits,
+    hidden_dir: Path | None,
+    host: JailHost,
+    deadline: float | None = None,
 ) -> tuple[dict[str, Any], list[str]]:
     """Each of a submission's files graded (in ``host``), and the problems of those that are not."""
     notebooks: dict[str, Any] = {}
     problems: list[str] = []
     for path in sub.files:
+        left = None if deadline is None else deadline - time.monotonic()
+        if left is not None and left <= 0:
+            problems.append(f"{path.name}: not graded, the student's time limit ran out first")
+            continue
         try:
-            check_size(path)
-            nb = read_notebook(path)
-            name = identify_notebook(nb, filename=path.name)
+            prepared = prepare_notebook(path, budget=min(TRUSTED_SECONDS, left or TRUSTED_SECONDS))
         except NotebookError as exc:
             problems.append(f"{path.name}: {_strip_paths(str(exc), path)}")
             continue
+        name = prepared.notebook
         if name in notebooks:
             problems.append(f"{path.name}: a second copy of notebook {name}; graded the first")
             continue
@@ -225,7 +304,9 @@ def _grade_files(
             problems.append(f"{path.name}: notebook {name} is not graded")
             continue
         try:
-            result = grade_jailed(nb, name, hidden_dir=hidden_dir, limits=limits, host=host)
+            result = grade_jailed(
+                prepared, hidden_dir=hidden_dir, limits=limits, host=host, deadline=deadline
+            )
         except Exception as exc:  # the grader's failure (GradingError or a bug): this notebook
             why = str(exc) if isinstance(exc, GradingError) else f"{type(exc).__name__}: {exc}"
             notebooks[name] = {"file": path.name, "grading_error": why[:2000]}
@@ -237,201 +318,6 @@ def _grade_files(
 def _strip_paths(text: str, path: Path) -> str:
     """A notebook error without the grader's folders in it."""
     return text.replace(str(path), path.name).replace(str(path.parent), ".")
-
-
-def _tests(record: dict[str, Any]) -> Iterable[tuple[str, dict[str, Any]]]:
-    for name, nb in record["notebooks"].items():
-        for t in nb.get("tests", []):
-            yield name, t
-
-
-# ----------------------------------------------------------------------------- reports
-def _pts(x: float) -> str:
-    return f"{x:g}"
-
-
-def feedback_markdown(record: dict[str, Any]) -> str:
-    """The student's feedback: per notebook, each test's name, points and a one-line reason."""
-    total, top = _totals(record)
-    lines = [f"# Feedback for {record['student']}", "", f"**Total: {_pts(total)} / {_pts(top)}**"]
-    for problem in record["problems"]:
-        lines += ["", f"- {problem}"]
-    for name, nb in record["notebooks"].items():
-        lines += ["", f"## {name} ({nb['file']})", ""]
-        if "grading_error" in nb:
-            lines += [
-                "Grading this notebook failed on the grader's side; your instructor will "
-                "look into it (this is not your fault)."
-            ]
-            continue
-        lines += [f"Points: {_pts(nb['total'])} / {_pts(nb['max_total'])}", ""]
-        lines += ["| test | exercise | points | why not full marks |", "|---|---|---|---|"]
-        for t in nb["tests"]:
-            why = _cell(t["message"]) if not t["passed"] else ""
-            lines.append(
-                f"| {'✔' if t['passed'] else '✘'} {t['name']} | {t['exercise']} | "
-                f"{_pts(t['points'])} / {_pts(t['max_points'])} | {why} |"
-            )
-        if nb["cell_errors"]:
-            lines += ["", "Cells that raised while your notebook ran:", ""]
-            for e in nb["cell_errors"]:
-                where = f"cell {e['index']}" + (f", line {e['line']}" if e.get("line") else "")
-                lines.append(f"- {where}: {e['exc_type']}: {_cell(e['message'])}")
-    missing = [nb for nb in _graded_notebooks() if nb not in record["notebooks"]]
-    if missing:
-        lines += ["", "Not submitted (0 points): " + ", ".join(missing)]
-    return "\n".join(lines) + "\n"
-
-
-def _cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
-
-
-def feedback_html(record: dict[str, Any]) -> str:
-    """The same feedback as a standalone HTML page (every text escaped)."""
-    e = html.escape
-    total, top = _totals(record)
-    parts = [
-        "<!doctype html>",
-        '<html><head><meta charset="utf-8">',
-        f"<title>Feedback for {e(record['student'])}</title>",
-        "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto}"
-        "td,th{border:1px solid #ccc;padding:.3em .6em}table{border-collapse:collapse}"
-        ".ok{color:#176f2c}.ko{color:#a01515}</style></head><body>",
-        f"<h1>Feedback for {e(record['student'])}</h1>",
-        f"<p><strong>Total: {_pts(total)} / {_pts(top)}</strong></p>",
-    ]
-    if record["problems"]:
-        parts.append("<ul>" + "".join(f"<li>{e(p)}</li>" for p in record["problems"]) + "</ul>")
-    for name, nb in record["notebooks"].items():
-        parts.append(f"<h2>{e(name)} ({e(nb['file'])})</h2>")
-        if "grading_error" in nb:
-            parts.append("<p>Grading this notebook failed on the grader's side.</p>")
-            continue
-        parts.append(f"<p>Points: {_pts(nb['total'])} / {_pts(nb['max_total'])}</p>")
-        parts.append("<table><tr><th>test</th><th>exercise</th><th>points</th><th>why</th></tr>")
-        for t in nb["tests"]:
-            cls, mark = ("ok", "✔") if t["passed"] else ("ko", "✘")
-            parts.append(
-                f'<tr><td class="{cls}">{mark} {e(t["name"])}</td><td>{e(t["exercise"])}</td>'
-                f"<td>{_pts(t['points'])} / {_pts(t['max_points'])}</td>"
-                f"<td>{e(t['message']) if not t['passed'] else ''}</td></tr>"
-            )
-        parts.append("</table>")
-        if nb["cell_errors"]:
-            items = "".join(
-                f"<li>cell {c['index']}: {e(c['exc_type'])}: {e(c['message'])}</li>"
-                for c in nb["cell_errors"]
-            )
-            parts.append(f"<p>Cells that raised while your notebook ran:</p><ul>{items}</ul>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
-
-
-def gradescope_results(record: dict[str, Any]) -> dict[str, Any]:
-    """Gradescope's ``results.json``: one test per hidden test, the score and a short output."""
-    tests = []
-    for name, t in _tests(record):
-        tests.append(
-            {
-                "name": f"{name} / {t['name']}",
-                "score": t["points"],
-                "max_score": t["max_points"],
-                "output": "" if t["passed"] else t["message"],
-                "visibility": "visible",
-                "tags": [t["exercise"]],
-            }
-        )
-    total, _ = _totals(record)
-    notes = list(record["problems"])
-    notes += [
-        f"{n}: grading failed on the grader's side"
-        for n, nb in record["notebooks"].items()
-        if "grading_error" in nb
-    ]
-    return {
-        "score": total,
-        "execution_time": record["seconds"],
-        "output": "\n".join(notes),
-        "visibility": "visible",
-        "stdout_visibility": "hidden",
-        "tests": tests,
-    }
-
-
-def _graded_notebooks() -> list[str]:
-    out = []
-    for nb in NOTEBOOKS:
-        try:
-            hidden_test_file(nb)
-            out.append(nb)
-        except GradingError:
-            pass
-    return out
-
-
-def _totals(record: dict[str, Any]) -> tuple[float, float]:
-    """Points earned and available over every graded notebook (missing ones count 0 / max)."""
-    total = sum(t["points"] for _, t in _tests(record))
-    top = sum(e.points for nb in _graded_notebooks() for e in exercises_in(nb) if not e.bonus)
-    return total, top
-
-
-def _columns() -> list[str]:
-    return [e.name for nb in _graded_notebooks() for e in exercises_in(nb)]
-
-
-def grades_csv(records: list[dict[str, Any]]) -> str:
-    """One row per student: points per exercise (bonus ones included) and the total."""
-    columns = _columns()
-    buffer = io.StringIO()
-    w = csv.writer(buffer, lineterminator="\n")
-    w.writerow(["student", *columns, "total", "max_total"])
-    for r in records:
-        per = dict.fromkeys(columns, 0.0)
-        for _, t in _tests(r):
-            per[t["exercise"]] = per.get(t["exercise"], 0.0) + t["points"]
-        total, top = _totals(r)
-        w.writerow([r["student"], *(_pts(per[c]) for c in columns), _pts(total), _pts(top)])
-    return buffer.getvalue()
-
-
-def summary(records: list[dict[str, Any]], not_graded: list[str], seconds: float) -> dict:
-    """Counts over the batch: students, tests passed and failed by kind, crashes, timeouts."""
-    kinds: dict[str, int] = {}
-    passed = failed = 0
-    for r in records:
-        for _, t in _tests(r):
-            if t["passed"]:
-                passed += 1
-            else:
-                failed += 1
-                kinds[t.get("kind") or "failed"] = kinds.get(t.get("kind") or "failed", 0) + 1
-    jails = [nb.get("jail") or {} for r in records for nb in r["notebooks"].values()]
-    return {
-        "students": len(records) + len(not_graded),
-        "graded": len(records),
-        "not_graded": not_graded,
-        "notebooks": sum(len(r["notebooks"]) for r in records),
-        "tests_passed": passed,
-        "tests_failed": failed,
-        "failures_by_kind": dict(sorted(kinds.items())),
-        "crashes": sum(j.get("crashes", 0) for j in jails),
-        "timeouts": sum(j.get("timeouts", 0) for j in jails),
-        "unreadable_or_unknown_files": sum(len(r["problems"]) for r in records),
-        "grading_errors": sum(
-            1 for r in records for nb in r["notebooks"].values() if "grading_error" in nb
-        ),
-        "jail_modes": sorted({j["mode"] for j in jails if "mode" in j}),
-        "seconds": round(seconds, 1),
-    }
-
-
-def summary_markdown(s: dict[str, Any]) -> str:
-    lines = ["# Grading run", ""]
-    for k, v in s.items():
-        lines.append(f"- {k.replace('_', ' ')}: {v}")
-    return "\n".join(lines) + "\n"
 
 
 # ----------------------------------------------------------------------------- the class
@@ -527,8 +413,12 @@ def grade_class(
     hidden_dir: str | os.PathLike[str] | None = None,
     sandbox: bool | None = None,
     progress: Callable[[str], None] | None = None,
+    student_timeout: float | None = None,
 ) -> dict[str, Any]:
     """Grade every student of a class folder and write the reports; the run summary.
+
+    ``grades.csv`` and the summary are rewritten (atomically) each time a student finishes, so
+    the gradebook is always complete for everyone graded so far, whatever happens next.
 
     Parameters
     ----------
@@ -549,6 +439,8 @@ def grade_class(
         Force (True) or refuse (False) bubblewrap; default: use it when available.
     progress : callable, optional
         Called with one line per student.
+    student_timeout : float, optional
+        Wall-time seconds for all of one student's notebooks (see :func:`grade_student`).
     """
     t0 = time.monotonic()
     submissions, out = Path(submissions), Path(out)
@@ -558,7 +450,7 @@ def grade_class(
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, found {jobs}")
     hidden = Path(hidden_dir) if hidden_dir is not None else None
-    settings = _settings_key(limits, hidden)
+    settings = _settings_key(limits, hidden, student_timeout)
     say = progress or (lambda line: None)
     records: dict[str, dict[str, Any]] = {}
     todo: list[Submission] = []
@@ -570,20 +462,34 @@ def grade_class(
         else:
             todo.append(sub)
     not_graded: list[str] = []
+    renamed = {sub.student: sub.name for sub in subs if sub.name and sub.name != sub.student}
+
+    def write_reports(pending: int) -> dict[str, Any]:
+        ordered = [records[s.student] for s in subs if s.student in records]
+        write_atomic(out / "grades.csv", grades_csv(ordered))
+        result = summary(
+            ordered, sorted(not_graded), time.monotonic() - t0, renamed=renamed, pending=pending
+        )
+        write_atomic(out / "summary.json", json.dumps(result, indent=1) + "\n")
+        write_atomic(out / "summary.md", summary_markdown(result))
+        return result
 
     def finished(record: dict[str, Any]) -> None:
         records[record["student"]] = record
-        total, top = _totals(record)
-        say(f"{record['student']}: {_pts(total)} / {_pts(top)} ({record['seconds']:.1f} s)")
+        total, top = totals(record)
+        say(f"{record['student']}: {total:g} / {top:g} ({record['seconds']:.1f} s)")
+        write_reports(pending=len(subs) - len(records) - len(not_graded))
 
     def time_left() -> bool:
         return total_timeout is None or time.monotonic() - t0 < total_timeout
 
-    args = (out, limits, hidden, sandbox, settings)
+    write_reports(pending=len(todo))  # the resumed students' grades, before anyone runs
+    args = (out, limits, hidden, sandbox, settings, student_timeout)
 
     def failed(sub: Submission, exc: BaseException) -> None:
         not_graded.append(sub.student)
         say(f"{sub.student}: not graded ({type(exc).__name__}: {exc})")
+        write_reports(pending=len(subs) - len(records) - len(not_graded))
 
     if jobs == 1:
         for sub in todo:
@@ -599,9 +505,4 @@ def grade_class(
         for sub in suspects:  # alone, each in a fresh process: the culprit fails, not the rest
             say(f"{sub.student}: its grading process died; grading it again on its own")
             _grade_in_pool([sub], 1, args, time_left, finished, failed, not_graded, retry=False)
-    ordered = [records[s.student] for s in subs if s.student in records]
-    write_atomic(out / "grades.csv", grades_csv(ordered))
-    result = summary(ordered, sorted(not_graded), time.monotonic() - t0)
-    write_atomic(out / "summary.json", json.dumps(result, indent=1) + "\n")
-    write_atomic(out / "summary.md", summary_markdown(result))
-    return result
+    return write_reports(pending=0)

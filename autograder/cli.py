@@ -23,7 +23,8 @@ files named ``<student>_<notebook>.ipynb``): writes ``grades.csv``, per-student 
 were not (total time limit, or a grading failure), 2 for bad usage.
 
 Limits (per notebook unless said): ``--call-timeout``, ``--cell-timeout``,
-``--notebook-timeout``, ``--total-timeout`` (the whole class run), ``--memory-mb``;
+``--notebook-timeout``, ``--student-timeout`` (all of one student's notebooks),
+``--total-timeout`` (the whole class run), ``--memory-mb``;
 ``--sandbox {auto,bwrap,fallback}``. ``--in-process`` grades one trusted notebook without the
 jail (debugging hidden tests only).
 
@@ -42,6 +43,7 @@ from typing import Any
 from autograder.grade import GradeResult, GradingError, grade_notebook
 from autograder.jail import Limits
 from autograder.notebook import NotebookError
+from autograder.reports import terminal_text
 
 __all__ = ["format_result", "main"]
 
@@ -59,7 +61,8 @@ def _row(indent: int, label: str, points: float, top: float) -> str:
 
 
 def format_result(result: GradeResult, source: str | None = None) -> str:
-    """The readable table that :func:`main` prints."""
+    """The readable table that :func:`main` prints (through
+    :func:`~autograder.reports.terminal_text`: student text may hold escape codes)."""
     title = f"{result.notebook}" + (f"  ({source})" if source else "")
     lines = [title, "=" * len(title)]
     by_exercise = result.by_exercise()
@@ -189,6 +192,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "started in time are left for a rerun",
     )
     parser.add_argument(
+        "--student-timeout",
+        type=_positive(float),
+        default=None,
+        help="a class: seconds of wall time for all of one student's notebooks (default: no "
+        "limit beyond the per-notebook ones); what is not done by then fails as a timeout",
+    )
+    parser.add_argument(
         "--sandbox",
         choices=["auto", "bwrap", "fallback"],
         default="auto",
@@ -227,12 +237,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             sandbox=sandbox,
         )
     except NotebookError as exc:
-        print(f"labkit-grade: error: {exc}", file=sys.stderr)
+        print(terminal_text(f"labkit-grade: error: {exc}"), file=sys.stderr)
         return 2
     except GradingError as exc:
-        print(f"labkit-grade: grading failed: {exc}", file=sys.stderr)
+        print(terminal_text(f"labkit-grade: grading failed: {exc}"), file=sys.stderr)
         return 1
-    print(format_result(result, str(args.path)))
+    print(terminal_text(format_result(result, str(args.path))))
     if args.json is not None:
         try:
             args.json.write_text(json.dumps(result.to_dict(), indent=2) + "\n", encoding="utf-8")
@@ -257,10 +267,11 @@ def _grade_class(args: argparse.Namespace, limits: Limits, sandbox: bool | None)
             total_timeout=args.total_timeout,
             regrade=args.regrade,
             sandbox=sandbox,
-            progress=lambda line: print(line, flush=True),
+            progress=lambda line: print(terminal_text(line), flush=True),
+            student_timeout=args.student_timeout,
         )
     except NotebookError as exc:
-        print(f"labkit-grade: error: {exc}", file=sys.stderr)
+        print(terminal_text(f"labkit-grade: error: {exc}"), file=sys.stderr)
         return 2
     print(
         f"graded {result['graded']} of {result['students']} students: "

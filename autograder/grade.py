@@ -39,14 +39,9 @@ from typing import Any
 import nbformat
 import pytest
 
+from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, load_notebook, time_budget
 from autograder.jail import Jail, JailHost, Limits, jail_namespace
-from autograder.notebook import (
-    CellError,
-    NotebookError,
-    code_of,
-    read_notebook,
-    run_notebook,
-)
+from autograder.notebook import CellError, NotebookError, code_of, run_notebook
 from autograder.plugin import GradingSession, TestOutcome
 from labkit.exercises import CATALOGUE, METADATA_KEY, exercises_in, get_exercise
 
@@ -56,14 +51,15 @@ __all__ = [
     "GradeResult",
     "GradingError",
     "Limits",
+    "Prepared",
     "TestOutcome",
-    "check_size",
     "grade_jailed",
     "grade_notebook",
     "hidden_points",
     "hidden_test_file",
     "identify_notebook",
     "notebook_cells",
+    "prepare_notebook",
     "run_hidden_tests",
 ]
 
@@ -71,29 +67,6 @@ HIDDEN_DIR = Path(__file__).resolve().parent / "hidden"
 """Where the hidden tests live: ``test_<notebook>.py`` for each notebook."""
 
 _ENV_CLEARED = ("PYTEST_ADDOPTS", "PYTEST_PLUGINS")
-
-MAX_NOTEBOOK_MB = 50
-"""Largest notebook file read, MiB: a bigger one is refused unread (its outputs are the bulk)."""
-
-
-def check_size(path: Path) -> None:
-    """Refuse a file larger than :data:`MAX_NOTEBOOK_MB` before reading it.
-
-    Raises
-    ------
-    NotebookError
-        It is too large (the message says how large and what to do), or cannot be read.
-    """
-    try:
-        size = path.stat().st_size
-    except OSError as exc:
-        raise NotebookError(f"{path.name}: cannot read it ({exc.strerror or exc})") from None
-    if size > MAX_NOTEBOOK_MB * 2**20:
-        raise NotebookError(
-            f"{path.name} is too large to grade ({size / 2**20:.0f} MiB, at most "
-            f"{MAX_NOTEBOOK_MB} MiB): clear its outputs (Edit > Clear Outputs of All Cells) "
-            "and submit it again"
-        )
 
 
 class GradingError(RuntimeError):
@@ -284,15 +257,59 @@ def grade_notebook(
     if isolation not in ("jail", "inprocess"):
         raise ValueError(f"isolation must be 'jail' or 'inprocess', found {isolation!r}")
     path = Path(path)
-    check_size(path)
-    nb = read_notebook(path)
-    notebook = identify_notebook(nb, filename=path.name)
+    prepared = prepare_notebook(path, label=str(path))  # the instructor's own path: say it
+    notebook = prepared.notebook
     hidden_test_file(notebook, hidden_dir)  # fail before running anything
     if isolation == "inprocess":
-        run = run_notebook(nb, cwd=path.resolve().parent)
+        run = run_notebook(prepared.nb, cwd=path.resolve().parent)
         tests = run_hidden_tests(notebook, run.namespace, hidden_dir=hidden_dir)
         return GradeResult(notebook=notebook, tests=tests, cell_errors=list(run.errors))
-    return grade_jailed(nb, notebook, hidden_dir=hidden_dir, limits=limits, sandbox=sandbox)
+    return grade_jailed(prepared, hidden_dir=hidden_dir, limits=limits, sandbox=sandbox)
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A submitted notebook the trusted side has read, checked and identified.
+
+    Attributes
+    ----------
+    nb : nbformat.NotebookNode
+        The notebook as read.
+    notebook : str
+        Which of the kit's notebooks it is (:func:`identify_notebook`).
+    cells : list of (int, str)
+        Its code cells to run, magics neutralised (:func:`notebook_cells`).
+    """
+
+    nb: nbformat.NotebookNode
+    notebook: str
+    cells: list[tuple[int, str]]
+
+
+def prepare_notebook(
+    path: str | os.PathLike[str],
+    *,
+    budget: float | None = TRUSTED_SECONDS,
+    label: str | None = None,
+) -> Prepared:
+    """Read a submitted file safely, identify it and neutralise its magics, within a budget.
+
+    The grader's own work before any student code runs (:mod:`autograder.intake`): at most
+    ``budget`` seconds, after which the notebook is refused with a reason.
+
+    Raises
+    ------
+    NotebookError
+        Whatever is wrong with the file, naming it as ``label`` (default: its file name, never
+        the grader's folders).
+    """
+    path = Path(path)
+    label = label or path.name
+    with time_budget(budget, label):
+        nb = load_notebook(path, label=label)
+        notebook = identify_notebook(nb, filename=path.name)
+        cells = notebook_cells(nb)
+    return Prepared(nb=nb, notebook=notebook, cells=cells)
 
 
 def notebook_cells(nb: nbformat.NotebookNode) -> list[tuple[int, str]]:
@@ -307,21 +324,23 @@ def notebook_cells(nb: nbformat.NotebookNode) -> list[tuple[int, str]]:
 
 
 def grade_jailed(
-    nb: nbformat.NotebookNode,
-    notebook: str,
+    prepared: Prepared,
     *,
     hidden_dir: str | os.PathLike[str] | None = None,
     limits: Limits | None = None,
     sandbox: bool | None = None,
     host: JailHost | None = None,
+    deadline: float | None = None,
 ) -> GradeResult:
-    """Grade a read and identified notebook through the jail (see :func:`grade_notebook`).
+    """Grade a prepared notebook through the jail (see :func:`grade_notebook`).
 
     ``host``: the submission's :class:`~autograder.jail.JailHost`, shared by all of one
     student's notebooks (the kit is then imported once per student); by default the
-    notebook gets a sandbox of its own.
+    notebook gets a sandbox of its own. ``deadline``: a ``time.monotonic()`` past which
+    nothing of the student's runs (:class:`~autograder.jail.Jail`).
     """
-    with Jail(notebook_cells(nb), limits, sandbox=sandbox, host=host) as jail:
+    notebook = prepared.notebook
+    with Jail(prepared.cells, limits, sandbox=sandbox, host=host, deadline=deadline) as jail:
         run = jail.run()
         tests = run_hidden_tests(notebook, jail_namespace(jail), hidden_dir=hidden_dir)
         info = {

@@ -53,6 +53,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from autograder.intake import find_notebooks
 from autograder.jail import Limits
 
 __all__ = [
@@ -278,16 +279,18 @@ def _load_config(source: Path) -> tuple[list[str], Limits]:
 
 
 def _submitted(folder: Path) -> tuple[list[Path], list[str]]:
-    """The submission's notebooks, and the names of its other files (for the message)."""
-    notebooks, others = [], []
-    if folder.is_dir():
-        for p in sorted(folder.rglob("*")):
-            rel = p.relative_to(folder)
-            if any(part.startswith(".") or part in _SKIP_DIRS for part in rel.parts):
-                continue
-            if p.is_file():
-                (notebooks if p.suffix == ".ipynb" else others).append(p)
-    return notebooks, [p.relative_to(folder).as_posix() for p in others]
+    """The submission's notebooks, and the names of its other files (for the message).
+
+    Walked without following links (:func:`autograder.intake.find_notebooks`): a linked
+    notebook is kept for grading to refuse with a reason, a linked folder is not entered.
+    """
+    if not folder.is_dir():
+        return [], []
+    found = find_notebooks(folder)
+    return list(found.notebooks), [
+        *found.others,
+        *(f"{d}/ (a link, refused)" for d in found.refused),
+    ]
 
 
 def _test(name: str, score: float, top: float, output: str, tags: list[str]) -> dict[str, Any]:

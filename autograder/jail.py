@@ -711,6 +711,9 @@ class Jail:
         default: bubblewrap when :func:`sandbox_available`. Ignored when ``host`` is given.
     host : JailHost, optional
         The submission's sandbox; by default the jail makes (and closes) its own.
+    deadline : float, optional
+        A ``time.monotonic()`` past which nothing more runs (the student's time across all
+        their notebooks, ``--student-timeout``): it shortens the notebook's budget.
     """
 
     def __init__(
@@ -720,8 +723,10 @@ class Jail:
         *,
         sandbox: bool | None = None,
         host: JailHost | None = None,
+        deadline: float | None = None,
     ) -> None:
         self.cells = [(int(i), str(s)) for i, s in cells]
+        self.deadline = deadline
         self.limits = limits or Limits()
         self._own_host = host is None
         self.host = host if host is not None else JailHost(self.limits, sandbox=sandbox)
@@ -767,8 +772,16 @@ class Jail:
 
     @property
     def budget(self) -> float:
-        """Seconds left of the notebook's wall-time budget."""
-        return self.limits.notebook_timeout - self.spent
+        """Seconds left of the notebook's wall-time budget (and of the student's, if given)."""
+        left = self.limits.notebook_timeout - self.spent
+        if self.deadline is not None:
+            left = min(left, self.deadline - time.monotonic())
+        return left
+
+    def _budget_name(self) -> str:
+        """Which limit the budget is: the student's (a deadline that binds) or the notebook's."""
+        own = self.limits.notebook_timeout - self.spent
+        return "the student's" if self.budget < own else "the notebook's"
 
     def _start(self, deadline: float) -> None:
         """A fresh worker, forked by the host (which starts its sandbox if it has none)."""
@@ -903,6 +916,9 @@ class Jail:
         current: int | None = None
         if self._failed_starts >= MAX_FAILED_STARTS:  # unbilled: so it cannot go on forever
             return [], {}, True
+        if self.budget <= 0:  # a student's deadline passed before the notebook could run
+            self._skip(None, "TimeoutError", f"{self._budget_name()} time limit was used up")
+            return [], {}, True
         try:  # a new sandbox imports numpy, matplotlib and labkit first: not the notebook's time
             self._start(time.monotonic() + self.limits.cell_timeout + STARTUP_TIMEOUT)
         except TimeoutError:
@@ -943,8 +959,12 @@ class Jail:
                 return errors, names, True
         except TimeoutError:
             self.timeouts += 1
-            used_up = self.budget <= time.monotonic() - start + 1e-3
-            limit = "the notebook's time limit" if used_up else f"{self.limits.cell_timeout:g} s"
+            used_up = time.monotonic() >= end - 1e-3
+            limit = (
+                f"{self._budget_name()} time limit"
+                if used_up
+                else (f"{self.limits.cell_timeout:g} s")
+            )
             self._skip(current, "TimeoutError", f"the cell ran longer than {limit}; stopped")
             self._kill(sandbox=True)
         except (EOFError, OSError, BoundaryError) as exc:
@@ -984,7 +1004,7 @@ class Jail:
                 False,
                 exc_type="TimeoutError",
                 kind="timeout",
-                message="the notebook's time limit was used up before this call",
+                message=f"{self._budget_name()} time limit was used up before this call",
             )
         if not self._alive():
             self._kill()
@@ -1035,8 +1055,8 @@ class Jail:
         except TimeoutError:
             self.timeouts += 1
             self._kill(sandbox=True)
-            which = "the call" if timeout == self.limits.call_timeout else "the notebook"
-            message = f"{name} ran longer than {which}'s time limit ({timeout:g} s); stopped"
+            which = "the call's" if timeout == self.limits.call_timeout else self._budget_name()
+            message = f"{name} ran longer than {which} time limit ({timeout:g} s); stopped"
             return self._failed(name, "timeout", "TimeoutError", message)
         except (EOFError, OSError, BoundaryError) as exc:
             self.crashes += 1

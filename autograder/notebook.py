@@ -52,6 +52,7 @@ __all__ = [
     "cell_index_of",
     "code_of",
     "exercise_cells",
+    "parse_notebook",
     "read_notebook",
     "run_notebook",
 ]
@@ -117,6 +118,9 @@ class RunResult:
 def read_notebook(path: str | os.PathLike[str]) -> nbformat.NotebookNode:
     """Read an ``.ipynb`` file as an nbformat 4 notebook, with errors that name the problem.
 
+    For the kit's own notebooks; a student's file is read with
+    :func:`autograder.intake.load_notebook`, which refuses links and special files first.
+
     Parameters
     ----------
     path : str or path-like
@@ -130,8 +134,8 @@ def read_notebook(path: str | os.PathLike[str]) -> nbformat.NotebookNode:
     Raises
     ------
     NotebookError
-        The file is missing or unreadable, not UTF-8, not JSON, not a notebook, or not in
-        nbformat 4. The message names the file and what was found instead.
+        The file is missing or unreadable, or :func:`parse_notebook` refuses it. The message
+        names the file and what was found instead.
     """
     path = Path(path)
     try:
@@ -142,40 +146,81 @@ def read_notebook(path: str | os.PathLike[str]) -> nbformat.NotebookNode:
         raise NotebookError(f"{path} is a folder, not a notebook file") from None
     except OSError as exc:
         raise NotebookError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    return parse_notebook(raw, str(path))
+
+
+def parse_notebook(raw: bytes, name: str, *, max_cells: int | None = None) -> nbformat.NotebookNode:
+    """Parse the bytes of an ``.ipynb`` file as an nbformat 4 notebook.
+
+    Parameters
+    ----------
+    raw : bytes
+        The file's contents.
+    name : str
+        What to call the file in messages.
+    max_cells : int, optional
+        Refuse a notebook with more cells than this (before validating any of them).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The notebook; cell sources are strings (never lists of lines).
+
+    Raises
+    ------
+    NotebookError
+        Not UTF-8, not JSON (nesting too deep included), not a notebook, not nbformat 4, too
+        many cells, or malformed cells. The message names the file and what was found.
+    """
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         found = raw[exc.start : exc.start + 1]
         raise NotebookError(
-            f"{path} is not UTF-8 text (byte {found!r} at offset {exc.start}); "
+            f"{name} is not UTF-8 text (byte {found!r} at offset {exc.start}); "
             "a notebook is a UTF-8 JSON file"
         ) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise NotebookError(
-            f"{path} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
+            f"{name} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
             "is it really a Jupyter notebook (.ipynb)?"
+        ) from None
+    except RecursionError:
+        raise NotebookError(
+            f"{name} is JSON nested too deeply to be a notebook (brackets inside brackets past "
+            "the reader's limit); is it really a Jupyter notebook (.ipynb)?"
         ) from None
     if not isinstance(data, dict) or ("cells" not in data and "worksheets" not in data):
         if isinstance(data, dict):
             found = f"an object with keys {sorted(data)[:8]}"
         else:
             found = f"a JSON {type(data).__name__}"
-        raise NotebookError(f"{path} is JSON but not a Jupyter notebook: found {found}")
+        raise NotebookError(f"{name} is JSON but not a Jupyter notebook: found {found}")
     version = data.get("nbformat")
     if version != 4:
         raise NotebookError(
-            f"{path} is not an nbformat 4 notebook (found nbformat = {version!r}); "
+            f"{name} is not an nbformat 4 notebook (found nbformat = {version!r}); "
             "open it in JupyterLab or Notebook 7 and save it again"
         )
     if not isinstance(data["cells"], list):
         found = type(data["cells"]).__name__
-        raise NotebookError(f"{path}: 'cells' should be a list, found a {found}")
+        raise NotebookError(f"{name}: 'cells' should be a list, found a {found}")
+    if max_cells is not None and len(data["cells"]) > max_cells:
+        raise NotebookError(
+            f"{name} has {len(data['cells'])} cells, more than the {max_cells} a graded "
+            "notebook may have: refused"
+        )
     for i, cell in enumerate(data["cells"]):
         if not isinstance(cell, dict) or "cell_type" not in cell or "source" not in cell:
-            raise NotebookError(f"{path}: cell {i} is malformed (no cell_type or no source)")
-    nb = nbformat.reads(text, as_version=4, capture_validation_error={})
+            raise NotebookError(f"{name}: cell {i} is malformed (no cell_type or no source)")
+    try:
+        nb = nbformat.reads(text, as_version=4, capture_validation_error={})
+    except RecursionError:
+        raise NotebookError(
+            f"{name}: its cells or metadata are nested too deeply to check: refused"
+        ) from None
     for cell in nb.cells:  # reads() joins list sources; make sure of it
         if not isinstance(cell.source, str):
             cell.source = "".join(cell.source)

@@ -114,13 +114,13 @@ def _own_code_warm_seconds(solved: list, workdir: Path) -> float:
 
 def _grading_seconds(solved: list) -> float:
     """The submission graded as ``grade_class`` grades a student: one sandbox, a worker each."""
-    from autograder.grade import grade_jailed
+    from autograder.grade import Prepared, grade_jailed, notebook_cells
     from autograder.jail import JailHost
 
     start = time.perf_counter()
     with JailHost() as host:
         for name, nb in solved:
-            result = grade_jailed(nb, name, host=host)
+            result = grade_jailed(Prepared(nb, name, notebook_cells(nb)), host=host)
             assert result.total == result.max_total, f"{name}: the solved notebook lost points"
     return time.perf_counter() - start
 
