@@ -76,6 +76,7 @@ from typing import Any
 
 from autograder import boundary
 from autograder.boundary import BoundaryError, Caps
+from autograder.folder_watch import MAX_ENTRIES, FolderWatch
 
 __all__ = [
     "CallOutcome",
@@ -126,7 +127,8 @@ class Limits:
     open_files : int
         ``RLIMIT_NOFILE``.
     tmp_mb : int
-        Size of the working folder (a tmpfs under bubblewrap, as is ``/dev/shm`` there).
+        Size of the working folder: a tmpfs under bubblewrap (as is ``/dev/shm`` there); in the
+        fallback a watchdog (:mod:`autograder.folder_watch`) kills the sandbox past it.
     output_kb : int
         stdout + stderr kept, KiB; the rest is drained and dropped.
     message_mb : int
@@ -232,8 +234,9 @@ def _warn_fallback() -> None:
     if abi >= 6:
         also = (
             f"Landlock (ABI {abi}) keeps it to its folder and the kit's files, without TCP or "
-            "signals to other processes, but it can still fill the disk within its folder and "
-            "see other processes in /proc."
+            "signals to other processes; a watchdog kills it when its folder holds more than "
+            "tmp_mb (checked 5 times a second, so a burst between two looks is not bounded), "
+            "but it can see other processes in /proc."
         )
     elif abi >= 1:
         also = (
@@ -395,6 +398,9 @@ class JailHost:
         self._root: Path | None = None
         self._next_id = 0
         self._log = bytearray()
+        self._watch: FolderWatch | None = None
+        self.exceeded: str | None = None
+        """Why the watchdog killed the sandbox (fallback: its folder went over budget), if so."""
 
     def __enter__(self) -> JailHost:
         return self
@@ -416,6 +422,9 @@ class JailHost:
 
     def kill(self) -> None:
         """SIGKILL the sandbox: the host and any worker, from outside. The next spawn restarts."""
+        if self._watch is not None:
+            self._watch.stop()
+            self._watch = None
         proc, self._proc = self._proc, None
         sock, self._sock = self._sock, None
         if sock is not None:
@@ -434,6 +443,14 @@ class JailHost:
         try:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
+            pass
+
+    def _over_budget(self, pid: int, reason: str) -> None:
+        """The watchdog's call (its own thread): kill the sandbox's group, say why."""
+        self.exceeded = reason
+        try:
+            os.killpg(pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
             pass
 
     def spawn(self, fds: tuple[int, int, int], limits: Limits, deadline: float) -> int:
@@ -521,14 +538,16 @@ class JailHost:
         (self._root / "work").mkdir(exist_ok=True)  # the host empties it before each worker
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET)
         out_r, out_w = os.pipe()
-        argv, env = self._command(theirs.fileno())
+        argv, env, config, args_fd = self._command(theirs.fileno())
+        passed = (theirs.fileno(),) if args_fd is None else (theirs.fileno(), args_fd)
         try:
+            ours.sendall(json.dumps(config).encode())  # read first by the host: not its argv
             self._proc = subprocess.Popen(
                 argv,
                 stdin=subprocess.DEVNULL,
                 stdout=out_w,
                 stderr=out_w,
-                pass_fds=(theirs.fileno(),),
+                pass_fds=passed,
                 env=env,
                 cwd=str(self._root / "work"),
                 start_new_session=True,
@@ -540,11 +559,31 @@ class JailHost:
         finally:
             theirs.close()
             os.close(out_w)
+            if args_fd is not None:
+                os.close(args_fd)
         self._sock = ours
         self.starts += 1
+        self.exceeded = None
+        if not self.sandbox:  # no tmpfs around the working folder: watch it from here
+            self._watch = FolderWatch(
+                self._root / "work",
+                int(self.limits.tmp_mb * 2**20),
+                MAX_ENTRIES,
+                functools.partial(self._over_budget, self._proc.pid),
+            ).start()
         threading.Thread(target=_drain, args=(out_r, self._log, 16 * 1024), daemon=True).start()
 
-    def _command(self, ctrl_fd: int) -> tuple[list[str], dict[str, str]]:
+    def _command(
+        self, ctrl_fd: int
+    ) -> tuple[list[str], dict[str, str], dict[str, Any], int | None]:
+        """argv, environment and configuration of the sandbox's host, and bwrap's args fd.
+
+        Nothing of the grader's paths is on a command line inside the sandbox (every process
+        there can read ``/proc/<pid>/cmdline``): the host's configuration goes over its control
+        socket, and bubblewrap reads its options from a pipe (``--args FD``), so the sandbox's
+        pid 1 and its host both show only ``[bwrap --args N] python -I -S worker.py N`` (the
+        interpreter's path, which the sandbox sees anyway).
+        """
         assert self._root is not None
         lim = self.limits
         labkit_dir = _package_dir("labkit")
@@ -594,10 +633,12 @@ class JailHost:
         )
         if not self.sandbox:
             config["landlock"] = self._landlock_paths(labkit_dir, paths)
-        worker = [python, "-I", "-S", f"{bindir}/worker.py", json.dumps(config)]
+        worker = [python, "-I", "-S", f"{bindir}/worker.py", str(ctrl_fd)]
         if not self.sandbox:
-            return worker, env
-        return [*self._bwrap(labkit_dir, paths, env), *worker], env
+            return worker, env, config, None
+        bwrap, *options = self._bwrap(labkit_dir, paths, env)
+        args_fd = _args_pipe(options)  # bwrap takes only options from it: the command follows
+        return [bwrap, "--args", str(args_fd), *worker], env, config, args_fd
 
     def _landlock_paths(self, labkit_dir: Path, paths: list[str]) -> dict[str, list[str]]:
         """What the fallback worker may read (the sandbox's binds) and write (its folder)."""
@@ -691,6 +732,22 @@ def _drain(fd: int, kept: bytearray, cap: int, dropped: list[int] | None = None)
         pass
     finally:
         os.close(fd)
+
+
+def _args_pipe(args: list[str]) -> int:
+    """A pipe's read end holding ``args`` NUL-separated, for ``bwrap --args FD``."""
+    data = b"".join(os.fsencode(a) + b"\0" for a in args)
+    r, w = os.pipe()
+    try:
+        if len(data) > 60_000:  # a pipe holds 64 KiB: never block the grader on it
+            raise RuntimeError(f"bubblewrap's arguments are too long ({len(data)} bytes)")
+        os.write(w, data)
+    except BaseException:
+        os.close(r)
+        raise
+    finally:
+        os.close(w)
+    return r
 
 
 # ----------------------------------------------------------------------------- the jail
@@ -869,6 +926,8 @@ class Jail:
         """Why the worker's pipe ended: its exit code or signal (it gets 2 s to finish dying)."""
         worker, self._worker = self._worker, None
         code = None if worker is None else self.host.reap(worker, grace=2.0)
+        if self.host.exceeded:
+            return f"{self.host.exceeded}; stopped"
         if code is not None and code < 0:
             try:
                 return f"killed by signal {signal.Signals(-code).name}"

@@ -687,8 +687,26 @@ class Host:
         return worker.serve()
 
 
+def _read_config(ctrl_fd: int) -> dict[str, Any]:
+    """The host's configuration: the first message on its control socket.
+
+    It never comes on the command line, which any process of the sandbox can read in
+    ``/proc/<pid>/cmdline`` (the host is not dumpable, but its argv is world-readable).
+    """
+    import socket
+
+    sock = socket.socket(fileno=ctrl_fd)
+    try:
+        data = sock.recv(1 << 20)
+    finally:
+        sock.detach()
+    config = json.loads(data)
+    config["host"]["ctrl_fd"] = ctrl_fd
+    return config
+
+
 def main() -> int:
-    config = json.loads(sys.argv[1])
+    config = _read_config(int(sys.argv[1]))
     sys.path[:] = [os.path.dirname(os.path.abspath(__file__)), *config["path"]]
     sys.stdin = io.StringIO("")
     host = Host(config)

@@ -321,3 +321,80 @@ def test_shared_memory_is_refused_or_bounded_and_emptied(host: JailHost, sandbox
     if sandbox:
         assert written, "bubblewrap gives the sandbox its own /dev/shm"
         assert 0 < size <= LIMITS.tmp_mb * 2**20, f"/dev/shm is {size} bytes"
+
+
+CMDLINES = """
+import os
+
+def _argv(pid):
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            return [a for a in f.read().decode("utf-8", "replace").split("\\0") if a]
+    except OSError:
+        return None
+
+def cmdlines():
+    try:
+        pids = [int(p) for p in os.listdir("/proc") if p.isdigit()]
+    except OSError:  # Landlock (the fallback) keeps the worker to /proc/self
+        pids = [os.getppid(), 1]
+    return {"parent": os.getppid(), "seen": [[p, _argv(p)] for p in pids]}
+"""
+
+
+@MODES
+def test_no_command_line_in_the_jail_holds_the_graders_configuration(
+    host: JailHost, sandbox: bool
+) -> None:
+    """The host's configuration (paths, Landlock rules) and bubblewrap's binds are on no argv
+    the worker can read: they used to be, in ``/proc/<host>/cmdline`` and ``/proc/1/cmdline``."""
+    with Jail(cells(CMDLINES), LIMITS, host=host) as jail:
+        out = jail.call("cmdlines", (), {})
+    assert out.ok, out
+    seen = {int(pid): argv for pid, argv in out.result["seen"]}
+    parent = seen[out.result["parent"]]
+    if sandbox:
+        assert parent[-2].endswith("worker.py") and parent[-1].isdigit(), parent
+        assert len(seen) <= 4, f"the sandbox sees processes not its own: {sorted(seen)}"
+        readable = list(seen.values())
+    else:  # the machine's /proc: only what the jail started is ours to check
+        readable = [parent] if parent is not None else []
+    for argv in readable:
+        text = " ".join(argv or [])
+        for secret in ("--ro-bind", "--tmpfs", "--setenv", "landlock", "{", "solutions"):
+            assert secret not in text, f"{secret!r} on a command line in the jail: {text[:300]}"
+
+
+FILLER = """
+import os
+
+def fill(n, mb):
+    chunk = b"x" * (mb * 2**20)
+    written = 0
+    try:
+        for i in range(n):
+            with open(f"fill_{i}.bin", "wb") as f:
+                f.write(chunk)
+            written += 1
+    except OSError as exc:
+        return [written, exc.errno]
+    return [written, 0]
+"""
+
+
+@MODES
+def test_the_working_folder_is_bounded_in_both_jails(sandbox: bool, recwarn) -> None:
+    """40 files of 8 MiB against a 64 MiB folder: ENOSPC under bubblewrap's tmpfs, a kill by
+    the watchdog in the fallback (which used to let it write them all, then more, to the
+    grader's disk); either way the call fails or stops far short of 320 MiB."""
+    if sandbox and not sandbox_available():
+        pytest.skip("bubblewrap cannot sandbox here")
+    limits = Limits(call_timeout=60.0, cell_timeout=30.0, notebook_timeout=120.0, tmp_mb=64)
+    with JailHost(limits, sandbox=sandbox) as host, Jail(cells(FILLER), limits, host=host) as j:
+        out = j.call("fill", (40, 8), {})
+        if sandbox:
+            assert out.ok and out.result[1] == errno.ENOSPC and out.result[0] < 9, out
+        else:
+            assert not out.ok and out.kind == "crash", out
+            assert "working folder" in out.message and "64 MiB" in out.message, out.message
+        assert j.call("fill", (1, 1), {}).ok, "the next call gets a fresh, empty folder"
