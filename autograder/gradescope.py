@@ -55,6 +55,7 @@ from typing import Any
 
 from autograder.intake import find_notebooks
 from autograder.jail import Limits
+from autograder.reports import terminal_text
 
 __all__ = [
     "BUNDLE_FORMAT",
@@ -428,13 +429,17 @@ def _grade_submission(
     for name, nb in record["notebooks"].items():
         jail = nb.get("jail") or {}
         print(
-            f"labkit autograder: {name} ({nb['file']}): {nb.get('total', 0):g} / "
-            f"{nb.get('max_total', 0):g}, jail {jail.get('mode', '?')}, "
-            f"{jail.get('crashes', 0)} crashes, {jail.get('timeouts', 0)} timeouts",
+            terminal_text(
+                f"labkit autograder: {name} ({nb['file']}): {nb.get('total', 0):g} / "
+                f"{nb.get('max_total', 0):g}, jail {jail.get('mode', '?')}, "
+                f"{jail.get('crashes', 0)} crashes, {jail.get('timeouts', 0)} timeouts"
+            ),
             flush=True,
         )
         if "grading_error" in nb:
-            print(f"labkit autograder: grading error in {name}:\n{nb['grading_error']}")
+            print(
+                terminal_text(f"labkit autograder: grading error in {name}:\n{nb['grading_error']}")
+            )
     result = results_for(record, notebooks)
     result["execution_time"] = round(time.monotonic() - t0, 3)
     return result
