@@ -651,3 +651,5 @@ def test_wheel_installs_outside_the_checkout_and_runs_notebooks_00_and_02(
         assert not errors, (path.name, errors)
         assert "not found" not in text and "not implemented yet" not in text, text[-2000:]
         assert _has_picture(nb, "INTEL_MAP_PNG"), f"{path.name}: no picture of the Intel map"
+    # notebook 02 (g): the Intel map with and without a usable range, side by side
+    assert _has_picture(nb, "outline = hull.points"), "no usable-range comparison in notebook 02"
