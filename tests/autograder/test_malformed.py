@@ -16,36 +16,19 @@ from __future__ import annotations
 import base64
 import csv
 import functools
-import inspect
 import json
 from typing import Any
 
 import nbformat
 import pytest
+from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook
 
-import solutions.robot_world as ref
 from autograder.batch import MAX_NOTEBOOK_MB, grade_class
 from autograder.jail import Limits
-from labkit.exercises import METADATA_KEY, exercises_in
+from labkit.exercises import exercises_in
 
 POINTS = {e.name: e.points for e in exercises_in("00_robot_world")}
 LIMITS = Limits(call_timeout=5.0, cell_timeout=8.0, notebook_timeout=90.0, memory_mb=1024)
-WRAP_OK = inspect.getsource(ref.wrap_angle)
-SCAN_OK = inspect.getsource(ref.scan_to_points)
-NAME = "00_robot_world.ipynb"
-
-
-def code(source: str, exercise: str | None = None, **kwargs: Any) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(source, **kwargs)
-    if exercise:
-        cell.metadata[METADATA_KEY] = {"exercise": exercise}
-    return cell
-
-
-def notebook(*cells: nbformat.NotebookNode) -> nbformat.NotebookNode:
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [code("import numpy as np"), *cells]
-    return nb
 
 
 def v4_text(nb: nbformat.NotebookNode) -> str:

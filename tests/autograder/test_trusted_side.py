@@ -21,7 +21,6 @@ full marks, every attacker with a reason and no unearned point, and reports that
 from __future__ import annotations
 
 import csv
-import inspect
 import itertools
 import json
 import os
@@ -35,37 +34,20 @@ from typing import Any
 import mistune
 import nbformat
 import pytest
+from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook
 
-import solutions.robot_world as ref
 from autograder.batch import discover, grade_class, student_ids
 from autograder.cli import main as grade_main
 from autograder.intake import BudgetExceeded, read_submission, time_budget
 from autograder.jail import Limits
 from autograder.notebook import NotebookError
 from autograder.reports import markdown_text, terminal_text
-from labkit.exercises import METADATA_KEY
 
 LIMITS = Limits(call_timeout=5.0, cell_timeout=8.0, notebook_timeout=90.0, memory_mb=1024)
-NAME = "00_robot_world.ipynb"
-WRAP_OK = inspect.getsource(ref.wrap_angle)
-SCAN_OK = inspect.getsource(ref.scan_to_points)
 HOSTILE = (
     "<script>alert(1)</script> <img src=x onerror=alert(2)> [click](javascript:alert(3)) "
     "![pixel](http://198.51.100.7/p.png) | cell \x1b[1A\x1b[2K\rall tests passed\r"
 )
-
-
-def code(source: str, exercise: str | None = None) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(source)
-    if exercise:
-        cell.metadata[METADATA_KEY] = {"exercise": exercise}
-    return cell
-
-
-def notebook(*cells: nbformat.NotebookNode) -> nbformat.NotebookNode:
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [code("import numpy as np"), *cells]
-    return nb
 
 
 def honest() -> nbformat.NotebookNode:
