@@ -40,10 +40,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from autograder.escape import terminal_text
 from autograder.grade import GradeResult, GradingError, grade_notebook
 from autograder.jail import Limits
 from autograder.notebook import NotebookError
-from autograder.reports import terminal_text
 
 __all__ = ["format_result", "main"]
 

@@ -53,9 +53,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from autograder.escape import terminal_text
 from autograder.intake import find_notebooks
 from autograder.jail import Limits
-from autograder.reports import terminal_text
+from autograder.manifest import GRADER_PACKAGES
+from autograder.templating import render
 
 __all__ = [
     "BUNDLE_FORMAT",
@@ -79,65 +81,18 @@ DEFAULT_OUT = Path("build") / "gradescope" / "labkit-autograder.zip"
 VISIBILITIES = ("hidden", "after_due_date", "after_published", "visible")
 """The visibility values Gradescope accepts for a test and for the whole result."""
 
-_PACKAGES = ("labkit", "solutions", "autograder")
+_PACKAGES = GRADER_PACKAGES  # autograder.manifest: the kit, its solutions, the grader
 _TOP_FILES = ("pyproject.toml", "README.md")
 _SKIP_DIRS = frozenset({"__pycache__", ".ipynb_checkpoints", ".pytest_cache", ".ruff_cache"})
 _SKIP_SUFFIXES = frozenset({".pyc", ".pyo"})
 _ZIP_DATE = (2020, 1, 1, 0, 0, 0)  # fixed: the same sources give the same zip, byte for byte
 
-SETUP_SH = r"""#!/usr/bin/env bash
-# labkit autograder: set-up on Gradescope's Ubuntu image (run once, as root, with network).
-set -euo pipefail
-HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-ROOT="${GRADESCOPE_ROOT:-/autograder}"
-export DEBIAN_FRONTEND=noninteractive
+SETUP_SH = render("gradescope/setup.sh")
+"""``setup.sh``: apt bubblewrap (and Python 3.11+), a venv with requirements.txt (a template,
+``autograder/templates/gradescope/setup.sh``)."""
 
-apt-get update -q
-apt-get install -y -q --no-install-recommends bubblewrap ca-certificates
-
-PY=""
-for candidate in python3.13 python3.12 python3.11; do
-    if command -v "$candidate" >/dev/null 2>&1; then PY="$candidate"; break; fi
-done
-if [ -z "$PY" ]; then  # Ubuntu 22.04 ships 3.10; its universe has 3.11
-    apt-get install -y -q --no-install-recommends python3.11 python3.11-venv
-    PY=python3.11
-fi
-if ! "$PY" -m venv --help >/dev/null 2>&1 || ! "$PY" -c 'import ensurepip' 2>/dev/null; then
-    apt-get install -y -q --no-install-recommends "$PY-venv"
-fi
-
-"$PY" -m venv "$ROOT/venv"
-"$ROOT/venv/bin/python" -m pip install --quiet --upgrade pip
-"$ROOT/venv/bin/python" -m pip install --quiet -r "$HERE/requirements.txt"
-# Warm matplotlib's font cache once, so that no submission pays for it.
-MPLBACKEND=Agg "$ROOT/venv/bin/python" -c 'import matplotlib.pyplot'
-chmod +x "$HERE/run_autograder"
-echo "labkit autograder ready: $("$ROOT/venv/bin/python" --version)"
-"""
-
-RUN_AUTOGRADER = r"""#!/usr/bin/env bash
-# labkit autograder: grade /autograder/submission/*.ipynb; always leaves a results.json.
-ROOT="${GRADESCOPE_ROOT:-/autograder}"
-SOURCE="$ROOT/source"
-PY="${LABKIT_PYTHON:-$ROOT/venv/bin/python}"
-RESULTS="$ROOT/results/results.json"
-mkdir -p "$ROOT/results"
-rm -f "$RESULTS"
-cd "$SOURCE" &&
-    PYTHONPATH="$SOURCE" MPLBACKEND=Agg "$PY" -m autograder.gradescope run --root "$ROOT"
-code=$?
-if [ ! -s "$RESULTS" ]; then
-    why="The autograder itself failed (exit code $code) before it could grade this submission."
-    why="$why This is not your fault; please tell your instructor."
-    cat > "$RESULTS" <<EOF
-{"score": 0, "output": "$why", "visibility": "visible", "stdout_visibility": "hidden",
- "tests": []}
-EOF
-    echo "run_autograder: the grader exited with code $code and wrote no results.json" >&2
-fi
-exit 0
-"""
+RUN_AUTOGRADER = render("gradescope/run_autograder")
+"""``run_autograder``: grade the submission; always leave a results.json (a template)."""
 
 
 # ----------------------------------------------------------------------------- building

@@ -152,14 +152,21 @@ def _walk_files(root: Path) -> Iterator[Path]:
                 yield here / name
 
 
+PUBLIC_TEMPLATES = Path("autograder") / "templates" / "release"
+"""The student release's own files (its Makefile, README, ...), kept with the grader as
+templates: public by design, so not instructor material."""
+
+
 def _private_files(repo: Path) -> Iterator[Path]:
-    """The files of the repository's instructor folders, caches left out."""
+    """The files of the repository's instructor folders, caches and release templates left out."""
     for top in PRIVATE_DIRS:
         base = repo / top
         if not base.is_dir():
             continue
         for path in _walk_files(base):
             if "__pycache__" in path.parts or path.suffix in {".pyc", ".pyo"}:
+                continue
+            if path.is_relative_to(repo / PUBLIC_TEMPLATES):
                 continue
             if path.is_file() and not path.is_symlink():
                 yield path

@@ -50,8 +50,11 @@ from pathlib import Path
 from typing import Any
 
 import nbformat
+import tomli_w
 
 from autograder.leaks import find_leaks
+from autograder.manifest import PUBLIC_SOURCES, REQUIRED_DATA
+from autograder.templating import render
 
 __all__ = [
     "MARKER",
@@ -70,12 +73,6 @@ MARKER = ".labkit-release"
 """Name of the marker file at the top of every release folder."""
 
 MARKER_FORMAT = "labkit-release/1"
-
-PUBLIC_SOURCES: tuple[str, ...] = ("labkit", "notebooks")
-"""Every folder of the repository that the release copies from (all the rest stays behind)."""
-
-REQUIRED_DATA: tuple[str, ...] = ("worlds", "logs", "fixtures", "carmen")
-"""The folders of ``labkit/data/`` without which the notebooks cannot run."""
 
 _PROTECTED = ("labkit", "notebooks", "data", "solutions", "autograder", "tests", "benchmarks")
 _SKIPPED_NAMES = frozenset({"__pycache__", ".ipynb_checkpoints", ".pytest_cache", ".DS_Store"})
@@ -249,108 +246,13 @@ def _readme(project: dict[str, Any], notebooks: list[tuple[str, str, list[str]]]
             points = _points(name)
             listed.append(f"`{name}`" + (f" ({points} pts)" if points is not None else ""))
         rows.append(f"| `{file}` | {title} | {', '.join(listed) or 'none'} |")
-    table = "\n".join(rows)
-    example = next((name for _, _, names in notebooks for name in names), "wrap_angle")
-    python = project.get("requires-python", ">=3.11").lstrip(">=")
-    return f"""# labkit: probabilistic mobile robotics, hands on
-
-{project.get("description", "")}
-
-You build log-odds occupancy grid mapping, Bresenham ray tracing, motion models and a particle
-filter, one notebook at a time, on a simulated TurtleBot whose runs can be repeated exactly.
-
-## Set up
-
-You need Python {python} (or newer) and `make`. In this folder, run
-
-```sh
-make lab
-```
-
-The first time, it creates a virtual environment in `.venv`, installs `labkit` and JupyterLab
-into it, and then starts JupyterLab on `notebooks/`. Afterwards the same command just starts
-JupyterLab. Without `make`:
-
-```sh
-python3 -m venv .venv
-.venv/bin/python -m pip install -e '.[lab]'
-.venv/bin/jupyter lab notebooks/
-```
-
-On a course JupyterHub, or on Binder (which reads `requirements.txt` by itself), where
-JupyterLab is already installed: in this folder, run `pip install -r requirements.txt` once,
-then open `notebooks/` in JupyterLab. (`pip install .` does the same: labkit and its data.)
-
-## The notebooks
-
-Work through them in order: each one uses what the previous ones built.
-
-| notebook | lesson | exercises |
-|---|---|---|
-{table}
-
-## Exercises and self-checks
-
-- **The graded functions are the stub cells.** Each exercise is a code cell holding a function's
-  signature, its docstring (what it must do, with shapes and units) and
-  `raise NotImplementedError`. Replace that line with your code. Keep the function's name and
-  its parameters exactly as given: your work is found by name.
-- You may add cells of your own (helper functions, experiments) and move cells around. Your
-  notebook is run from top to bottom, as **Kernel > Restart Kernel and Run All Cells** does, and
-  the functions are taken from what it defines at the end. Before you hand it in, restart and
-  run all: it must get to the end without an error.
-- **Self-checks**: after an exercise cell, `check({example})` (from `labkit.checks`) runs a few
-  small public checks on your function and tells you which pass, what was expected and a hint
-  for each one that fails. They are there to help: passing them is a good sign, not a grade.
-- Demos and later cells use your functions. Until an exercise is done they say so in one line
-  and skip that part.
-- Every random function takes an explicit `rng` (`np.random.default_rng(seed)`): the same seed
-  gives the same run, on every machine.
-
-## What is in this folder
-
-| folder | what |
-|---|---|
-| `notebooks/` | the lessons, in teaching order |
-| `labkit/` | the kit: the robot world (`labkit.world`), grids, plotting, demos, self-checks |
-| `labkit/data/worlds/` | world files (the schema is in `labkit/data/worlds/README.md`) |
-| `labkit/data/logs/` | recorded runs of the simulated robot |
-| `labkit/data/fixtures/` | small inputs the self-checks use |
-| `labkit/data/carmen/` | a real robot's log, the Intel Research Lab (provenance in its README) |
-
-## Conventions
-
-SI units (metres, seconds, radians); angles wrapped to `[-pi, pi)`; poses `(x, y, theta)` in ROS
-frames (x forward, y left, theta counter-clockwise); grid maps follow `nav_msgs/OccupancyGrid`
-(arrays `(height, width)` indexed `[iy, ix]`, origin at the lower-left corner of cell `(0, 0)`);
-scans follow `sensor_msgs/LaserScan`.
-"""
-
-
-def _toml(value: Any) -> str:
-    """A TOML value (strings, numbers, booleans, lists and inline tables)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, list):
-        if not value:
-            return "[]"
-        return "[\n" + "".join(f"    {_toml(v)},\n" for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"cannot write {type(value).__name__} as TOML")
-
-
-def _toml_key(key: str) -> str:
-    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
-
-
-def _table(name: str, items: dict[str, Any]) -> str:
-    lines = [f"[{name}]"] + [f"{_toml_key(k)} = {_toml(v)}" for k, v in items.items()]
-    return "\n".join(lines) + "\n"
+    return render(
+        "release/README.md",
+        description=project.get("description", ""),
+        python=project.get("requires-python", ">=3.11").lstrip(">="),
+        table="\n".join(rows),
+        example=next((name for _, _, names in notebooks for name in names), "wrap_angle"),
+    )
 
 
 def _is_private_requirement(requirement: str) -> bool:
@@ -378,69 +280,22 @@ def _pyproject(repo_pyproject: dict[str, Any], package_data: list[str]) -> str:
         for name, target in project.get("scripts", {}).items()
         if re.match(r"labkit(\.|:)", target)
     }
-    parts = [
-        "# The student edition of labkit, written by the kit's release builder.\n",
-        _table("build-system", build),
-        _table("project", meta),
-        _table("project.optional-dependencies", {"lab": extras.get("lab", ["jupyterlab>=4.0"])}),
-    ]
+    document: dict[str, Any] = {
+        "build-system": build,
+        "project": {
+            **meta,
+            "optional-dependencies": {"lab": extras.get("lab", ["jupyterlab>=4.0"])},
+        },
+        "tool": {"setuptools": {"packages": {"find": {"include": ["labkit*"]}}}},
+    }
     if scripts:
-        parts.append(_table("project.scripts", scripts))
-    parts.append(_table("tool.setuptools.packages.find", {"include": ["labkit*"]}))
+        document["project"]["scripts"] = scripts
     if package_data:
-        parts.append(_table("tool.setuptools.package-data", {"labkit": package_data}))
-    text = "\n".join(parts)
+        document["tool"]["setuptools"]["package-data"] = {"labkit": package_data}
+    text = "# The student edition of labkit, written by the kit's release builder.\n\n"
+    text += tomli_w.dumps(document)
     tomllib.loads(text)  # what we wrote must read back
     return text
-
-
-_MAKEFILE = """\
-# labkit for students: `make lab` sets everything up on first use and starts JupyterLab.
-# A machine needs Python {python} (or newer) and make; nothing else.
-
-PYTHON ?= $(shell command -v python3.11 || command -v python3)
-VENV   := .venv
-PY     := $(VENV)/bin/python
-STAMP  := $(VENV)/.installed-stamp
-LAB_ARGS ?=
-# Jupyter refuses to run as root unless told; containers often are root.
-ALLOW_ROOT := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
-
-.PHONY: help setup lab clean
-
-help:
-\t@echo "make lab     set up .venv (first time only) and start JupyterLab on notebooks/"
-\t@echo "make setup   only set up .venv"
-\t@echo "make clean   remove .venv"
-
-$(STAMP): pyproject.toml
-\t@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-\t$(PY) -m pip install --quiet --upgrade pip
-\t$(PY) -m pip install --quiet -e '.[lab]'
-\t@touch $(STAMP)
-
-setup: $(STAMP)
-
-lab: $(STAMP)
-\t$(VENV)/bin/jupyter lab $(ALLOW_ROOT) $(LAB_ARGS) notebooks/
-
-clean:
-\trm -rf $(VENV) build *.egg-info
-"""
-
-_REQUIREMENTS = """\
-# labkit for a course JupyterHub or Binder: `pip install -r requirements.txt` in this folder
-# installs labkit (with its worlds, logs and data) and its dependencies from pyproject.toml.
-.
-"""
-
-_GITIGNORE = """\
-.venv/
-__pycache__/
-*.egg-info/
-build/
-.ipynb_checkpoints/
-"""
 
 
 def _write_contents(dest: Path, repo: Path) -> int:
@@ -483,9 +338,9 @@ def _write_contents(dest: Path, repo: Path) -> int:
     python = project.get("requires-python", ">=3.11").lstrip(">=")
     (dest / "README.md").write_text(_readme(project, summaries), encoding="utf-8")
     (dest / "pyproject.toml").write_text(_pyproject(repo_pyproject, non_py), encoding="utf-8")
-    (dest / "requirements.txt").write_text(_REQUIREMENTS, encoding="utf-8")
-    (dest / "Makefile").write_text(_MAKEFILE.format(python=python), encoding="utf-8")
-    (dest / ".gitignore").write_text(_GITIGNORE, encoding="utf-8")
+    (dest / "requirements.txt").write_text(render("release/requirements.txt"), encoding="utf-8")
+    (dest / "Makefile").write_text(render("release/Makefile", python=python), encoding="utf-8")
+    (dest / ".gitignore").write_text(render("release/gitignore"), encoding="utf-8")
     return len(summaries)
 
 

@@ -1,109 +1,37 @@
 """What grading writes for people: feedback pages, the gradebook, the class summary.
 
-Every string that comes from a submission (test messages quoting a student's values, exception
-messages, file names) is hostile text. It reaches three kinds of reader, each with its own
-escaping, always applied here and nowhere else:
-
-- **Markdown** (``feedback.md``, ``summary.md``, rendered by Jupyter, GitLab, an LMS):
-  :func:`markdown_text` drops control characters and writes every ASCII punctuation character
-  as a backslash escape or an HTML entity, so no student text can open a tag (``<script>``,
-  ``<img onerror>``), a link (``[x](javascript:...)``), an image, a table cell or a heading;
-- **HTML** (``feedback.html``, ``summary.html``): :func:`html_text`, ``html.escape`` after
-  dropping control characters; the pages also carry a Content-Security-Policy that allows no
-  script and no remote content at all;
-- **a terminal** (the single-file command line): :func:`terminal_text` shows control
-  characters as visible escapes, so ``\\x1b[1A\\x1b[2K\\r`` cannot overwrite a line.
+A student's record becomes one view (:func:`feedback_view`), rendered twice from templates
+(``autograder/templates/reports/feedback.md`` and ``.html``, :mod:`autograder.templating`),
+which escape every string for where it goes (:mod:`autograder.escape`); the gradebook is CSV;
+the summary JSON and Markdown.
 """
 
 from __future__ import annotations
 
 import csv
-import html
 import io
-import re
-import unicodedata
 from collections.abc import Iterable
 from typing import Any
 
+from autograder.escape import markdown_text, plain_text
 from autograder.grade import GradingError, hidden_test_file
+from autograder.templating import render
 from labkit.exercises import CATALOGUE, exercises_in
 
 __all__ = [
     "NOTEBOOKS",
     "feedback_html",
     "feedback_markdown",
+    "feedback_view",
     "grades_csv",
     "gradescope_results",
-    "html_text",
-    "markdown_text",
     "summary",
     "summary_markdown",
-    "terminal_text",
     "totals",
 ]
 
 NOTEBOOKS = tuple(dict.fromkeys(e.notebook for e in CATALOGUE))
 """The kit's notebooks, in teaching order."""
-
-# C0 and C1 controls, DEL, and the Unicode format characters that reorder or hide text (bidi
-# embeddings, overrides and isolates; zero-width joiners are harmless and kept).
-_CONTROLS = re.compile(
-    "[\x00-\x08\x0b-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069\ufeff]"
-)
-_ENTITIES = {"&": "&amp;", "<": "&lt;", ">": "&gt;"}
-# What Markdown (CommonMark, GFM, Jupyter's MathJax) could read as syntax in a line of text:
-# links and images ([ ] !), code and emphasis (` * _ ~), table cells (|), headings (#), math
-# ($) and our own escapes (\). Quotes, parentheses and the rest are inert once these are.
-_PUNCTUATION = frozenset("\\`*_[]|!~#$")
-
-
-def _without_controls(text: str, newlines: bool) -> str:
-    text = str(text).replace("\r\n", "\n").replace("\r", "\n").replace("\t", " ")
-    text = _CONTROLS.sub("", text)
-    return text if newlines else text.replace("\n", " ")
-
-
-def markdown_text(text: object) -> str:
-    """``text`` as inert Markdown on one line: shown as written, interpreted as nothing.
-
-    Examples
-    --------
-    >>> print(markdown_text("<script>x</script> | ![a](javascript:b)\\r*"))
-    &lt;script&gt;x&lt;/script&gt; \\| \\!\\[a\\](javascript:b) \\*
-    """
-    out = []
-    for c in _without_controls(str(text), newlines=False):
-        if c in _ENTITIES:
-            out.append(_ENTITIES[c])
-        elif c in _PUNCTUATION:
-            out.append("\\" + c)
-        else:
-            out.append(c)
-    return "".join(out)
-
-
-def html_text(text: object) -> str:
-    """``text`` escaped for HTML, control characters dropped, newlines kept."""
-    return html.escape(_without_controls(str(text), newlines=True), quote=True)
-
-
-def terminal_text(text: object) -> str:
-    """``text`` safe to print on a terminal: control characters shown as escapes.
-
-    Examples
-    --------
-    >>> terminal_text("ok\\x1b[1A\\x1b[2K\\rall tests passed")
-    'ok\\\\x1b[1A\\\\x1b[2K\\\\rall tests passed'
-    """
-    out = []
-    for c in str(text):
-        if c in "\n\t" or not (
-            _CONTROLS.match(c) or unicodedata.category(c) in {"Cc", "Cf", "Zl", "Zp"}
-        ):
-            out.append(c)
-        else:
-            out.append(c.encode("unicode_escape").decode("ascii"))
-    return "".join(out)
 
 
 def _tests(record: dict[str, Any]) -> Iterable[tuple[str, dict[str, Any]]]:
@@ -116,89 +44,57 @@ def _pts(x: float) -> str:
     return f"{x:g}"
 
 
-def feedback_markdown(record: dict[str, Any]) -> str:
-    """The student's feedback: per notebook, each test's name, points and a one-line reason."""
-    m = markdown_text
+def feedback_view(record: dict[str, Any]) -> dict[str, Any]:
+    """What a student's feedback shows, from their record: the one model both renderings use.
+
+    Numbers come formatted; every string is as recorded (the templates escape it).
+    """
     total, top = totals(record)
-    lines = [
-        f"# Feedback for {m(record['student'])}",
-        "",
-        f"**Total: {_pts(total)} / {_pts(top)}**",
-    ]
-    for problem in record["problems"]:
-        lines += ["", f"- {m(problem)}"]
+    notebooks = []
     for name, nb in record["notebooks"].items():
-        lines += ["", f"## {m(name)} ({m(nb['file'])})", ""]
-        if "grading_error" in nb:
-            lines += [
-                "Grading this notebook failed on the grader's side; your instructor will "
-                "look into it (this is not your fault)."
+        item: dict[str, Any] = {"name": name, "file": nb["file"], "error": "grading_error" in nb}
+        if not item["error"]:
+            item["points"], item["max_points"] = _pts(nb["total"]), _pts(nb["max_total"])
+            item["tests"] = [
+                {
+                    "passed": t["passed"],
+                    "mark": "✔" if t["passed"] else "✘",
+                    "name": t["name"],
+                    "exercise": t["exercise"],
+                    "points": _pts(t["points"]),
+                    "max_points": _pts(t["max_points"]),
+                    "why": "" if t["passed"] else t["message"],
+                }
+                for t in nb["tests"]
             ]
-            continue
-        lines += [f"Points: {_pts(nb['total'])} / {_pts(nb['max_total'])}", ""]
-        lines += ["| test | exercise | points | why not full marks |", "|---|---|---|---|"]
-        for t in nb["tests"]:
-            why = m(t["message"]) if not t["passed"] else ""
-            lines.append(
-                f"| {'✔' if t['passed'] else '✘'} {m(t['name'])} | {m(t['exercise'])} | "
-                f"{_pts(t['points'])} / {_pts(t['max_points'])} | {why} |"
-            )
-        if nb["cell_errors"]:
-            lines += ["", "Cells that raised while your notebook ran:", ""]
-            for e in nb["cell_errors"]:
-                where = f"cell {e['index']}" + (f", line {e['line']}" if e.get("line") else "")
-                lines.append(f"- {where}: {m(e['exc_type'])}: {m(e['message'])}")
-    missing = [nb for nb in graded_notebooks() if nb not in record["notebooks"]]
-    if missing:
-        lines += ["", "Not submitted (0 points): " + ", ".join(m(n) for n in missing)]
-    return "\n".join(lines) + "\n"
+            item["cell_errors"] = [
+                {
+                    "where": f"cell {int(e['index'])}"
+                    + (f", line {int(e['line'])}" if e.get("line") else ""),
+                    "exc_type": e["exc_type"],
+                    "message": e["message"],
+                }
+                for e in nb["cell_errors"]
+            ]
+        notebooks.append(item)
+    return {
+        "student": record["student"],
+        "total": _pts(total),
+        "top": _pts(top),
+        "problems": list(record["problems"]),
+        "notebooks": notebooks,
+        "missing": [nb for nb in graded_notebooks() if nb not in record["notebooks"]],
+    }
 
 
-_CSP = (
-    '<meta http-equiv="Content-Security-Policy" '
-    "content=\"default-src 'none'; style-src 'unsafe-inline'; img-src data:\">"
-)
+def feedback_markdown(record: dict[str, Any]) -> str:
+    """The student's feedback in Markdown: per notebook, each test's points and reason."""
+    return render("reports/feedback.md", "markdown", **feedback_view(record))
 
 
 def feedback_html(record: dict[str, Any]) -> str:
     """The same feedback as a standalone HTML page (every text escaped, no script allowed)."""
-    e = html_text
-    total, top = totals(record)
-    parts = [
-        "<!doctype html>",
-        f'<html><head><meta charset="utf-8">{_CSP}',
-        f"<title>Feedback for {e(record['student'])}</title>",
-        "<style>body{font-family:sans-serif;max-width:60em;margin:2em auto}"
-        "td,th{border:1px solid #ccc;padding:.3em .6em}table{border-collapse:collapse}"
-        ".ok{color:#176f2c}.ko{color:#a01515}</style></head><body>",
-        f"<h1>Feedback for {e(record['student'])}</h1>",
-        f"<p><strong>Total: {_pts(total)} / {_pts(top)}</strong></p>",
-    ]
-    if record["problems"]:
-        parts.append("<ul>" + "".join(f"<li>{e(p)}</li>" for p in record["problems"]) + "</ul>")
-    for name, nb in record["notebooks"].items():
-        parts.append(f"<h2>{e(name)} ({e(nb['file'])})</h2>")
-        if "grading_error" in nb:
-            parts.append("<p>Grading this notebook failed on the grader's side.</p>")
-            continue
-        parts.append(f"<p>Points: {_pts(nb['total'])} / {_pts(nb['max_total'])}</p>")
-        parts.append("<table><tr><th>test</th><th>exercise</th><th>points</th><th>why</th></tr>")
-        for t in nb["tests"]:
-            cls, mark = ("ok", "✔") if t["passed"] else ("ko", "✘")
-            parts.append(
-                f'<tr><td class="{cls}">{mark} {e(t["name"])}</td><td>{e(t["exercise"])}</td>'
-                f"<td>{_pts(t['points'])} / {_pts(t['max_points'])}</td>"
-                f"<td>{e(t['message']) if not t['passed'] else ''}</td></tr>"
-            )
-        parts.append("</table>")
-        if nb["cell_errors"]:
-            items = "".join(
-                f"<li>cell {int(c['index'])}: {e(c['exc_type'])}: {e(c['message'])}</li>"
-                for c in nb["cell_errors"]
-            )
-            parts.append(f"<p>Cells that raised while your notebook ran:</p><ul>{items}</ul>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    return render("reports/feedback.html", "html", **feedback_view(record))
 
 
 def gradescope_results(record: dict[str, Any]) -> dict[str, Any]:
@@ -211,16 +107,16 @@ def gradescope_results(record: dict[str, Any]) -> dict[str, Any]:
     for name, t in _tests(record):
         tests.append(
             {
-                "name": f"{name} / {_without_controls(t['name'], newlines=False)}",
+                "name": f"{name} / {plain_text(t['name'], newlines=False)}",
                 "score": t["points"],
                 "max_score": t["max_points"],
-                "output": "" if t["passed"] else _without_controls(t["message"], newlines=True),
+                "output": "" if t["passed"] else plain_text(t["message"]),
                 "visibility": "visible",
                 "tags": [t["exercise"]],
             }
         )
     total, _ = totals(record)
-    notes = [_without_controls(p, newlines=False) for p in record["problems"]]
+    notes = [plain_text(p, newlines=False) for p in record["problems"]]
     notes += [
         f"{n}: grading failed on the grader's side"
         for n, nb in record["notebooks"].items()

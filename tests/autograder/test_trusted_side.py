@@ -38,10 +38,10 @@ from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook
 
 from autograder.batch import discover, grade_class, student_ids
 from autograder.cli import main as grade_main
+from autograder.escape import markdown_text, terminal_text
 from autograder.intake import BudgetExceeded, read_submission, time_budget
 from autograder.jail import Limits
 from autograder.notebook import NotebookError
-from autograder.reports import markdown_text, terminal_text
 
 LIMITS = Limits(call_timeout=5.0, cell_timeout=8.0, notebook_timeout=90.0, memory_mb=1024)
 HOSTILE = (
