@@ -44,7 +44,7 @@ import os
 import re
 import tempfile
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -102,11 +102,16 @@ class Submission:
     name: str = ""
     problems: tuple[str, ...] = ()
 
-    def digest(self) -> str:
-        """SHA-256 over the files' names and contents, read as grading reads them."""
+    def digest(self, hashes: Sequence[str | None] | None = None) -> str:
+        """SHA-256 over the files' names and contents, read as grading reads them.
+
+        ``hashes``: each file's :func:`~autograder.intake.sha256_of`, if already known.
+        """
+        if hashes is None:
+            hashes = [sha256_of(f) for f in self.files]
         h = hashlib.sha256()
-        for f in self.files:
-            h.update(f.name.encode() + b"\0" + (sha256_of(f) or "refused").encode())
+        for f, one in zip(self.files, hashes, strict=True):
+            h.update(f.name.encode() + b"\0" + (one or "refused").encode())
         for problem in self.problems:
             h.update(problem.encode() + b"\0")
         return h.hexdigest()
@@ -253,17 +258,18 @@ def grade_student(
     """
     t0 = time.monotonic()
     deadline = None if student_timeout is None else t0 + student_timeout
+    hashes = [sha256_of(f) for f in sub.files]
     with JailHost(limits, sandbox=sandbox) as host:
         notebooks, problems = _grade_files(sub, limits, hidden_dir, host, deadline)
     record = {
         "format": RECORD_FORMAT,
         "student": sub.student,
         "name": sub.name or sub.student,
-        "digest": sub.digest(),
+        "digest": sub.digest(hashes),
         "settings": settings,
         "notebooks": notebooks,
         "problems": [*sub.problems, *problems],
-        "file_hashes": [[f.name, h] for f in sub.files if (h := sha256_of(f)) is not None],
+        "file_hashes": [[f.name, h] for f, h in zip(sub.files, hashes, strict=True) if h],
         "seconds": round(time.monotonic() - t0, 3),
     }
     folder = out / "students" / sub.student
