@@ -1,8 +1,12 @@
 """Public self-checks: ``check(my_function)`` in a notebook gives instant, friendly feedback.
 
-The checks of each notebook live in a module of this package and register themselves with
-:func:`~labkit.checks.core.public_check`. They use properties and small committed fixtures
-(``labkit/data/fixtures/``), never the hidden solutions, and they differ from the hidden tests.
+The checks of each notebook live in a subpackage named like the notebook (one module per
+exercise or pair of exercises, beside the cases and helpers they share) and register themselves
+with :func:`~labkit.checks.core.public_check`. What the notebooks' checks share is in
+:mod:`labkit.checks.helpers` (report texts, calls, fixtures) and :mod:`labkit.checks.recurring`
+(the input is unchanged, randomness comes from ``rng``, bad input raises ValueError). They use
+properties and small committed fixtures (``labkit/data/fixtures/``), never the hidden solutions,
+and they differ from the hidden tests.
 """
 
 from labkit.checks import (

@@ -24,7 +24,7 @@ import labkit.checks.occupancy_mapping as om
 import solutions.grids_and_bresenham as ref01
 import solutions.occupancy_mapping as ref02
 from labkit.checks import check, registered, run_checks
-from labkit.checks.core import CheckReport
+from labkit.checks.core import CheckReport, Mismatch
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
 
@@ -173,17 +173,17 @@ def oracle_beams(case: om.MapCase) -> list[dict[str, Any]]:
     return out
 
 
-@pytest.mark.parametrize("name", sorted(om._fixture()["integrate_scan"]))
+@pytest.mark.parametrize("name", sorted(om.fixture()["integrate_scan"]))
 def test_fixture_scan_beams_are_traced_right(name: str) -> None:
     case = om.map_case(name)
-    raw = om._fixture()["integrate_scan"][name]
+    raw = om.fixture()["integrate_scan"][name]
     assert [{k: b[k] for k in ("kind", "cells")} for b in raw["beams"]] == oracle_beams(case)
     assert case.comment.strip()
     np.testing.assert_allclose(om.expected_map(case), ref02.integrate_scan(*case.args()))
 
 
 def test_fixture_log_cases_match_the_reference() -> None:
-    for name in om._fixture()["build_map"]:
+    for name in om.fixture()["build_map"]:
         case = om.log_case(name)
         for stride in (1, 2, 3):
             np.testing.assert_allclose(
@@ -193,7 +193,7 @@ def test_fixture_log_cases_match_the_reference() -> None:
 
 
 def test_fixture_logodds_values() -> None:
-    case = om._fixture()["prob_to_logodds"]
+    case = om.fixture()["prob_to_logodds"]
     for p, e in zip(case["p"], case["expected"], strict=True):
         assert math.log(p / (1 - p)) == pytest.approx(e, abs=1e-15)
 
@@ -724,9 +724,9 @@ def test_leaving_the_map_without_dropping_cells_names_index_error() -> None:
     case = om.map_case("leaving_high")
     with pytest.raises(IndexError):
         fn(*case.args())
-    with pytest.raises(om.Mismatch, match="cells outside the grid must be dropped"):
+    with pytest.raises(Mismatch, match="cells outside the grid must be dropped"):
         fn.__name__ = "integrate_scan"
-        om._scan_check(fn, "leaving_high")
+        om.scans.compare_scan(fn, "leaving_high")
 
 
 def test_correct_integrate_scan_loop_passes() -> None:

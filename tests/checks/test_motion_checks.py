@@ -217,16 +217,16 @@ def test_correct_odometry_samplers_pass_every_check(fn: Callable[..., Any]) -> N
 def test_the_hand_computed_spreads_hold_by_monte_carlo() -> None:
     rng = np.random.default_rng(7)
     n = 40_000
-    for i, v, omega, stds, exact, centre in mm._SMV_ALPHA_CASES:
+    for i, v, omega, stds, exact, centre in mm.SMV_ALPHA_CASES:
         alphas = tuple(0.01 if j == i else 0.0 for j in range(6))
-        s = mm._spreads(smv_loop(np.zeros((n, 3)), v, omega, 1.0, alphas, rng), np.array(centre))
+        s = mm.spreads(smv_loop(np.zeros((n, 3)), v, omega, 1.0, alphas, rng), np.array(centre))
         for k, sd in stds.items():
             assert abs(s[k] - sd) <= 0.02 * sd, (i, k, s[k], sd)
         assert all(s[k] <= 1e-12 for k in exact), (i, s)
-    for i, now, stds, exact, centre in mm._SMO_ALPHA_CASES:
+    for i, now, stds, exact, centre in mm.SMO_ALPHA_CASES:
         alphas = tuple(0.01 if j == i else 0.0 for j in range(4))
         got = smo_loop(np.zeros((n, 3)), (0.0, 0.0, 0.0), now, alphas, rng)
-        s = mm._spreads(got, np.array(centre))
+        s = mm.spreads(got, np.array(centre))
         for k, sd in stds.items():
             assert abs(s[k] - sd) <= 0.02 * sd, (i, k, s[k], sd)
         assert all(s[k] <= 1e-12 for k in exact), (i, s)

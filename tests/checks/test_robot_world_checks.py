@@ -462,7 +462,7 @@ def test_missing_fixture_is_a_clear_error(tmp_path: Path) -> None:
 def test_missing_fixture_is_not_blamed_on_the_student(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(rw, "FIXTURE", tmp_path / "robot_world.json")
+    monkeypatch.setattr(rw.scans, "FIXTURE", tmp_path / "robot_world.json")
     with pytest.raises(KitError, match="fixture file is missing"):
         report_of(ref.scan_to_points, "scan_to_points")
     json.loads(Path(rw.FIXTURES_DIR / "robot_world.json").read_text(encoding="utf-8"))

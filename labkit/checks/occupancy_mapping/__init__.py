@@ -1,0 +1,58 @@
+"""Public checks of notebook 02 (occupancy mapping with log-odds).
+
+``prob_to_logodds`` and ``logodds_to_prob`` are checked on known values and properties (symmetry,
+inverse of each other, any shape, no overflow for huge log-odds). ``inverse_sensor_model`` is
+checked on tiny beams. ``integrate_scan`` and ``build_map`` are checked on small hand-traced
+scans stored in ``labkit/data/fixtures/occupancy_mapping.json``: each beam is listed with its kind
+(hit, beyond the usable range, no return, invalid) and its Bresenham cells, so the expected map
+is the start map plus one increment per listed cell inside the grid, clamped. The same lists
+give what typical wrong answers produce (the hit cell freed, no-return beams giving a hit, a hit
+beyond the usable range marked occupied, the seed lab's never-cleared Bresenham vectors, a
+transposed or y-flipped map, clamping after each beam ...), so the feedback can name the
+mistake. Nothing here uses the hidden solutions, and the hidden tests use other cases.
+
+The stored cases and the model that turns their beams into expected maps are in
+:mod:`~labkit.checks.occupancy_mapping.cases`; the checks of the two conversions in
+:mod:`~labkit.checks.occupancy_mapping.logodds`, of ``inverse_sensor_model`` in
+:mod:`~labkit.checks.occupancy_mapping.sensor_model`, of ``integrate_scan`` in
+:mod:`~labkit.checks.occupancy_mapping.scans` and of ``build_map`` in
+:mod:`~labkit.checks.occupancy_mapping.build`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from labkit.checks import run_checks
+>>> def prob_to_logodds(p):
+...     p = np.asarray(p, dtype=float)
+...     return np.log10(p / (1 - p))
+>>> "natural logarithm" in str(run_checks(prob_to_logodds))
+True
+"""
+
+from labkit.checks.occupancy_mapping import (  # noqa: F401  (each registers its checks)
+    build,
+    logodds,
+    scans,
+    sensor_model,
+)
+from labkit.checks.occupancy_mapping.cases import (
+    FIXTURE,
+    Beam,
+    LogCase,
+    MapCase,
+    expected_map,
+    fixture,
+    log_case,
+    map_case,
+)
+
+__all__ = [
+    "FIXTURE",
+    "Beam",
+    "LogCase",
+    "MapCase",
+    "expected_map",
+    "fixture",
+    "log_case",
+    "map_case",
+]

@@ -1,0 +1,117 @@
+"""Public checks of ``estimate_pose`` (notebook 04): weighted means and a circular mean of yaw."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from labkit.checks.core import Mismatch, public_check
+from labkit.checks.helpers import Text
+from labkit.checks.particle_filter.common import (
+    PI,
+    FloatArray,
+    Fn,
+    as_floats,
+    expect_shape,
+    quiet,
+    wrap_angles,
+)
+from labkit.checks.recurring import expect_unchanged
+
+
+def _pose_call(fn: Fn, particles: FloatArray, w: FloatArray) -> tuple[FloatArray, Any, Text]:
+    with np.printoptions(precision=4, suppress=True):
+        rows = np.array2string(particles, separator=", ").replace("\n", "")
+    shown = Text(f"particles={rows}, weights={w.tolist()}")
+    expected = Text("a pose (x, y, yaw), shape (3,)")
+    got = quiet(fn, particles.copy(), w.copy())
+    arr = as_floats(got, shown, expected, "a float array (x, y, yaw), shape (3,)")
+    if arr.shape == (2,):
+        raise Mismatch(
+            shown,
+            expected,
+            got,
+            "your estimate has no yaw (the seed lab never estimated it): return (x, y, yaw), "
+            "with the circular mean of the yaws",
+        )
+    expect_shape(arr, (3,), shown, expected, got, "one pose (x, y, yaw)")
+    return arr, got, shown
+
+
+def _circular_mean(yaw: FloatArray, w: FloatArray) -> float:
+    return math.atan2(float(np.sum(w * np.sin(yaw))), float(np.sum(w * np.cos(yaw))))
+
+
+def _compare_pose(fn: Fn, particles: FloatArray, w: FloatArray) -> None:
+    g, got, shown = _pose_call(fn, particles, w)
+    want = np.array(
+        [
+            np.sum(w * particles[:, 0]) / w.sum(),
+            np.sum(w * particles[:, 1]) / w.sum(),
+            _circular_mean(particles[:, 2], w),
+        ]
+    )
+    if not np.allclose(g[:2], want[:2], rtol=0, atol=1e-9):
+        if np.allclose(g[:2], particles[:, :2].mean(axis=0), rtol=0, atol=1e-9):
+            hint = (
+                "you average the particles without their weights (as the seed lab did): "
+                "x = sum(w * x) / sum(w), likewise y"
+            )
+        elif np.allclose(g[:2], w @ particles[:, :2], rtol=0, atol=1e-9):
+            hint = "these weights do not sum to 1: divide by their sum, x = sum(w * x) / sum(w)"
+        else:
+            hint = "x and y are the weighted means sum(w * x) / sum(w), sum(w * y) / sum(w)"
+        raise Mismatch(shown, want, got, hint)
+    if not abs(float(wrap_angles(g[2] - want[2]))) <= 1e-9:
+        yaw = particles[:, 2]
+        if abs(g[2] - np.sum(w * yaw) / w.sum()) <= 1e-9:
+            hint = (
+                "an arithmetic mean of yaws fails across +-pi (3.1 and -3.1 average to 0, "
+                "pointing the opposite way): use the circular mean atan2(sum(w sin(yaw)), "
+                "sum(w cos(yaw)))"
+            )
+        elif abs(g[2]) <= 1e-12:
+            hint = (
+                "your yaw is 0: estimate it (the seed lab never did), with the circular mean "
+                "atan2(sum(w sin(yaw)), sum(w cos(yaw)))"
+            )
+        else:
+            hint = "the yaw is the circular mean atan2(sum(w sin(yaw)), sum(w cos(yaw)))"
+        raise Mismatch(shown, want, got, hint)
+
+
+@public_check(
+    "estimate_pose", "x and y are the weighted means of the particles' (weights normalised or not)"
+)
+def check_pose_weighted(fn: Fn) -> None:
+    """Three particles, weights 0.5, 0.25, 0.25: (0.5, 1.0, 0.1)."""
+    particles = np.array([[0.0, 0.0, 0.1], [2.0, 0.0, 0.1], [0.0, 4.0, 0.1]])
+    _compare_pose(fn, particles, np.array([0.5, 0.25, 0.25]))
+    _compare_pose(fn, particles, np.array([2.0, 1.0, 1.0]))  # not normalised: same pose
+
+
+@public_check(
+    "estimate_pose",
+    "the yaw is a circular mean: yaws 3.04 and -3.04 average to about 3.12, not to 0",
+)
+def check_pose_circular(fn: Fn) -> None:
+    """Yaws on both sides of +-pi, and an ordinary case."""
+    particles = np.array([[1.0, 1.0, PI - 0.1], [1.0, 1.0, -PI + 0.1]])
+    _compare_pose(fn, particles, np.array([0.6, 0.4]))
+    particles = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.5], [0.0, 0.0, -0.3], [0.0, 0.0, 2.9]])
+    _compare_pose(fn, particles, np.array([0.4, 0.3, 0.2, 0.1]))
+
+
+@public_check("estimate_pose", "returns (x, y, yaw) with yaw in [-pi, pi); inputs unchanged")
+def check_pose_inputs(fn: Fn) -> None:
+    particles = np.array([[0.5, -1.0, 3.0], [0.7, -1.2, -3.0], [0.6, -0.8, 2.8]])
+    w = np.array([0.2, 0.7, 0.1])
+    p_in, w_in = particles.copy(), w.copy()
+    g, got, shown = _pose_call(fn, particles, w)
+    if not -PI <= g[2] < PI:
+        raise Mismatch(shown, Text("yaw in [-pi, pi)"), got, "wrap the yaw to [-pi, pi)")
+    quiet(fn, p_in, w_in)
+    expect_unchanged(particles, p_in, shown, "particles")
+    expect_unchanged(w, w_in, shown, "weights")
