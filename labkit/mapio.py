@@ -450,10 +450,11 @@ def load_map_server(
     if mode not in _MODES:
         raise MapFormatError(f"{path}: key 'mode': expected one of {_MODES}, found {mode!r}")
     pixels = np.flipud(_read_pgm(image))  # row 0 = bottom of the map
+    occupancy: NDArray[np.int8]
     if mode == "raw":
-        occupancy = pixels.astype(np.int16)
-        occupancy[occupancy > 127] -= 256
-        occupancy = occupancy.astype(np.int8)
+        signed = pixels.astype(np.int16)
+        signed[signed > 127] -= 256
+        occupancy = signed.astype(np.int8)
     else:
         v = pixels.astype(np.float64)
         p = v / 255.0 if negate else (255.0 - v) / 255.0

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection, PatchCollection
-from matplotlib.patches import Circle, Polygon
+from matplotlib.patches import Circle, Patch, Polygon
 from numpy.typing import ArrayLike
 
 from labkit.grid import GridSpec
@@ -27,6 +27,12 @@ __all__ = ["draw_grid", "draw_robot", "draw_scan", "draw_trajectory", "draw_worl
 WALL_COLOR = "0.15"
 OBSTACLE_COLOR = "0.45"
 MOVABLE_COLOR = "tab:orange"
+
+
+def _segments(seg: np.ndarray) -> Any:
+    """Line segments, shape (K, 2, 2), as ``LineCollection`` takes them (its stubs want a
+    sequence; an array of segments is one)."""
+    return seg
 
 
 def _axes(ax: Axes | None) -> Axes:
@@ -64,7 +70,9 @@ def draw_world(
     ax = _axes(ax)
     artists: list[Any] = []
     walls = [Polygon(p, closed=True) for w in world.walls for p in w.polygons()]
-    static = [Polygon(o.polygon(), closed=True) for o in world.obstacles if hasattr(o, "polygon")]
+    static: list[Patch] = [
+        Polygon(o.polygon(), closed=True) for o in world.obstacles if hasattr(o, "polygon")
+    ]
     static += [Circle(tuple(c[:2]), c[2]) for c in world.static_circles]
     movable = movable_polygons if movable_polygons is not None else world.movable_polygons()
     for patches, color in ((walls, WALL_COLOR), (static, OBSTACLE_COLOR)):
@@ -148,7 +156,9 @@ def draw_scan(
     if rays:
         hits = np.stack([np.full(valid.sum(), ox), np.full(valid.sum(), oy)], axis=1)
         seg = np.stack([hits, np.stack([hx[valid], hy[valid]], axis=1)], axis=1)
-        artists.append(ax.add_collection(LineCollection(seg, colors=color, alpha=0.25, lw=0.6)))
+        artists.append(
+            ax.add_collection(LineCollection(_segments(seg), colors=color, alpha=0.25, lw=0.6))
+        )
         far = ~valid
         ex = ox + geometry.range_max * np.cos(ang[far])
         ey = oy + geometry.range_max * np.sin(ang[far])
@@ -161,7 +171,7 @@ def draw_scan(
         )
         artists.append(
             ax.add_collection(
-                LineCollection(seg, colors="0.6", alpha=0.2, lw=0.5, linestyles="dotted")
+                LineCollection(_segments(seg), colors="0.6", alpha=0.2, lw=0.5, linestyles="dotted")
             )
         )
     artists.append(ax.scatter(hx[valid], hy[valid], s=4, color=color, zorder=3))

@@ -213,6 +213,7 @@ class Simulator:
         space.iterations = 30
         space.collision_slop = 0.0005  # metres: pymunk's default 0.1 is for pixel units
         static = space.static_body
+        shape: pymunk.Shape
         for poly in self.world.static_polygons:
             shape = pymunk.Poly(static, [tuple(p) for p in poly])
             shape.friction = 0.5

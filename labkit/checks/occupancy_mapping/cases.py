@@ -88,7 +88,7 @@ def add_beams(
 ) -> FloatArray:
     """Add the increments of ``beams`` (one scan) to ``out`` in place, as ``variant`` would."""
     h, w = out.shape
-    earlier: list[FloatArray] = []  # the seed's never-cleared vectors
+    earlier: list[NDArray[Any]] = []  # the seed's never-cleared vectors (cells, int)
     last_seen: dict[tuple[int, int], float] = {}
     for beam in beams:
         cells, hit = beam.cells, beam.hit
@@ -226,9 +226,9 @@ class LogCase:
             source="labkit.checks",
             scan_geometry=self.geometry,
             scan_t=np.arange(n, dtype=np.float64) * 0.1,
-            scan_ranges=[floats(s["ranges"]) for s in self.scans],
-            scan_pose=[s["pose"] for s in self.scans],
-            scan_odom_pose=[s["odom_pose"] for s in self.scans],
+            scan_ranges=np.array([floats(s["ranges"]) for s in self.scans]),
+            scan_pose=np.array([s["pose"] for s in self.scans], dtype=np.float64),
+            scan_odom_pose=np.array([s["odom_pose"] for s in self.scans], dtype=np.float64),
         )
 
     def shown(self, stride: int | None = None) -> Text:

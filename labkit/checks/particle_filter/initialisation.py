@@ -141,7 +141,7 @@ def check_init_uniform(fn: Fn) -> None:
                     "use rng.uniform(low, high, size=n), not rng.normal or a grid"
                 )
             raise Mismatch(shown, Text(f"{name} uniform: {want}"), Text(spread), hint)
-    corr = np.corrcoef(p.T)
+    corr = np.atleast_2d(np.corrcoef(p.T))
     worst = np.max(np.abs(corr[np.triu_indices(3, 1)]))
     if worst > 5.0 / math.sqrt(n):
         raise Mismatch(
