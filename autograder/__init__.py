@@ -11,7 +11,11 @@ It imports both. Its pieces:
   path (never collected by the kit's own test run);
 - :mod:`autograder.jail`: one separate, limited process per submission (bubblewrap when it
   works here, a documented fallback with a warning otherwise), killed from outside on timeout;
-  :mod:`autograder.jail_worker` is the script that runs inside it;
+  a package of its parts, :mod:`autograder.jail.worker` the program that runs inside it;
+- :mod:`autograder.cells`: one model of a notebook run (cell file names, namespace, cell
+  errors) shared by the in-process runner and the jail's worker;
+- :mod:`autograder.manifest`: what is public, read by the jail, the release and the
+  Gradescope bundle;
 - :mod:`autograder.boundary`: the only things that cross back: frames of JSON and raw array
   bytes with a fixed schema and size caps (``np.frombuffer`` from whitelisted dtypes: no pickle,
   no object arrays, base ndarrays);

@@ -11,7 +11,10 @@ parsed. (The first version carried the arrays as an uncompressed ``.npz`` read w
 
 This module is self-contained on purpose (standard library, numpy and, lazily, labkit's value
 types): the jail copies it next to its worker script, where neither :mod:`autograder` nor
-:mod:`solutions` exist.
+:mod:`solutions` exist. Both ends of a pipe use it: the worker reads and writes frames blocking
+(:func:`read_frame`, :func:`write_all`), the grader by a deadline (:func:`read_frame` with
+``deadline``, :func:`write_before`); a call's arguments cross both ways as
+:func:`encode_arguments` lays them out.
 
 The value tree
 --------------
@@ -60,8 +63,11 @@ import dataclasses
 import importlib
 import json
 import math
+import os
 import re
+import select
 import struct
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,8 +80,15 @@ __all__ = [
     "Caps",
     "decode",
     "encode",
+    "encode_arguments",
     "pack_frame",
+    "read_exact",
+    "read_frame",
+    "read_into",
+    "rekey",
     "unpack_frame",
+    "write_all",
+    "write_before",
 ]
 
 ARRAY_KINDS = frozenset("biuf")
@@ -434,7 +447,7 @@ HEADER_BYTES = _HEAD.size
 
 
 def unpack_frame(
-    data: bytes, *, caps: Caps = DEFAULT_CAPS
+    data: bytes | bytearray, *, caps: Caps = DEFAULT_CAPS
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The ``(meta, arrays)`` of a frame made by :func:`pack_frame`.
 
@@ -502,3 +515,126 @@ def _arrays(data: memoryview, table: list[Any], caps: Caps) -> dict[str, np.ndar
     if offset != len(data):
         raise BoundaryError(f"{len(data) - offset} bytes of the frame's data belong to no array")
     return out
+
+
+# ----------------------------------------------------------------------------- pipes
+# A frame's two ends: the worker reads and writes blocking (it has nothing else to do; the
+# grader's deadlines stop it from outside), the grader by a deadline, never blocking past it.
+
+
+def read_exact(fd: int, n: int) -> bytes:
+    """``n`` bytes from ``fd``, blocking (the worker's end). ``EOFError`` when it ends first."""
+    parts, got = [], 0
+    while got < n:
+        chunk = os.read(fd, min(n - got, 1 << 20))
+        if not chunk:
+            raise EOFError
+        parts.append(chunk)
+        got += len(chunk)
+    return b"".join(parts)
+
+
+def write_all(fd: int, data: bytes) -> None:
+    """Write all of ``data`` to ``fd``, blocking (the worker's end)."""
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
+
+
+def read_into(fd: int, view: memoryview, deadline: float) -> None:
+    """Fill ``view`` from ``fd`` by ``deadline`` (``time.monotonic()``; the grader's end).
+
+    No copies: a frame may be 256 MiB. ``TimeoutError`` when the deadline passes first,
+    ``EOFError`` when the pipe ends first.
+    """
+    got, n = 0, len(view)
+    while got < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError
+        ready, _, _ = select.select([fd], [], [], left)
+        if not ready:
+            raise TimeoutError
+        k = os.readv(fd, [view[got : got + min(n - got, 1 << 20)]])
+        if not k:
+            raise EOFError
+        got += k
+
+
+def write_before(fd: int, data: bytes, deadline: float) -> None:
+    """Write all of ``data`` to the non-blocking ``fd`` by ``deadline`` (the grader's end).
+
+    A reader that stopped reading makes this a ``TimeoutError``, never a hang.
+    """
+    view = memoryview(data)
+    while view:
+        try:
+            n = os.write(fd, view)
+        except BlockingIOError:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([], [fd], [], left)[1]:
+                raise TimeoutError from None
+            continue
+        view = view[n:]
+
+
+def read_frame(
+    fd: int, *, caps: Caps = DEFAULT_CAPS, deadline: float | None = None
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The next frame on ``fd``: blocking without ``deadline`` (the worker), else by it.
+
+    Raises
+    ------
+    BoundaryError
+        The frame is malformed or breaks a cap (its header is checked before the rest is read).
+    EOFError, TimeoutError
+        The pipe ended, or the deadline passed, before the whole frame came.
+    """
+    if deadline is None:
+        head = read_exact(fd, HEADER_BYTES)
+        n_json, n_data = frame_lengths(head, caps=caps)
+        return unpack_frame(head + read_exact(fd, n_json + n_data), caps=caps)
+    first = bytearray(HEADER_BYTES)
+    read_into(fd, memoryview(first), deadline)
+    n_json, n_data = frame_lengths(bytes(first), caps=caps)
+    frame = bytearray(HEADER_BYTES + n_json + n_data)
+    frame[:HEADER_BYTES] = first
+    read_into(fd, memoryview(frame)[HEADER_BYTES:], deadline)
+    return unpack_frame(frame, caps=caps)
+
+
+# ----------------------------------------------------------------------------- calls
+def rekey(tree: Any, prefix: str) -> Any:
+    """The tree with every array reference ``aN`` renamed ``<prefix>aN``."""
+    if isinstance(tree, dict):
+        out = {k: rekey(v, prefix) for k, v in tree.items()}
+        if out.get("t") in ("array", "scalar") and isinstance(out.get("ref"), str):
+            out["ref"] = prefix + out["ref"]
+        return out
+    if isinstance(tree, list):
+        return [rekey(v, prefix) for v in tree]
+    return tree
+
+
+def encode_arguments(
+    args: Any, kwargs: Any, *, caps: Caps = DEFAULT_CAPS
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """``(args tree, kwargs tree, arrays)`` of a call, in one frame's array table.
+
+    The grader sends a call's arguments this way, and the worker sends them back (as the
+    function left them) the same way: the arrays of ``args`` are keyed ``xaN``, those of
+    ``kwargs`` ``kaN``.
+
+    Raises
+    ------
+    BoundaryError
+        An argument may not cross.
+    """
+    a_tree, a_arrays = encode(args, caps=caps)
+    k_tree, k_arrays = encode(kwargs, caps=caps)
+    arrays = {
+        **{f"x{k}": v for k, v in a_arrays.items()},
+        **{f"k{k}": v for k, v in k_arrays.items()},
+    }
+    return rekey(a_tree, "x"), rekey(k_tree, "k"), arrays

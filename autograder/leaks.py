@@ -58,12 +58,14 @@ from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from autograder.manifest import PRIVATE_PACKAGES, PUBLIC_SOURCES
+
 __all__ = ["PRIVATE_DIRS", "REPO", "Leak", "find_leaks", "main"]
 
 REPO = Path(__file__).resolve().parents[1]
 """The repository this module belongs to (its instructor folders are the reference)."""
 
-PRIVATE_DIRS: tuple[str, ...] = ("solutions", "autograder")
+PRIVATE_DIRS: tuple[str, ...] = PRIVATE_PACKAGES
 """Top-level folders of the repository that never go to students."""
 
 _PRIVATE_NAME = re.compile(r"solution|solved|autograd", re.IGNORECASE)
@@ -238,7 +240,6 @@ def _code_lines_without_docstrings(source: str, tree: ast.AST) -> list[str]:
 
 def _public_text(repo: Path) -> str:
     """All text of what the kit ships (its allow-list), whitespace-collapsed (distinctiveness)."""
-    from autograder.release import PUBLIC_SOURCES  # here: autograder.release imports this module
 
     parts = []
     for top in PUBLIC_SOURCES:
@@ -307,7 +308,6 @@ def _gather_secrets(repo: Path) -> _Secrets:
 
 def _public_windows(repo: Path) -> set[tuple[str, str, str]]:
     """Every run of three significant code lines in the kit's public Python sources."""
-    from autograder.release import PUBLIC_SOURCES  # here: autograder.release imports this module
 
     windows: set[tuple[str, str, str]] = set()
     for top in PUBLIC_SOURCES:

@@ -3,8 +3,9 @@
 :func:`run_notebook` executes a notebook in *this* process and hands back its namespace: for
 trusted notebooks (the kit's own tests, ``grade_notebook(..., isolation="inprocess")``).
 Students' submissions run in :mod:`autograder.jail` instead, which reuses :func:`code_of` (the
-magic neutralisation, :mod:`autograder.magics`) and the same cell-by-cell semantics in a
-separate, limited process.
+magic neutralisation, :mod:`autograder.magics`) and the same model of a run
+(:mod:`autograder.cells`: cell file names, namespace, :class:`CellError`) in a separate,
+limited process.
 
 Examples
 --------
@@ -24,14 +25,11 @@ Examples
 
 from __future__ import annotations
 
-import builtins
 import contextlib
 import io
 import json
 import os
-import re
 import sys
-import traceback
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -41,10 +39,22 @@ from typing import Any
 import nbformat
 import numpy as np
 
+from autograder.cells import (
+    MESSAGE_LIMIT,
+    CellError,
+    capped,
+    cell_error,
+    cell_filename,
+    cell_index_of,
+    display,
+    new_namespace,
+    run_cell,
+)
 from autograder.magics import code_of
 from labkit.exercises import METADATA_KEY
 
 __all__ = [
+    "MESSAGE_LIMIT",
     "CellError",
     "NotebookError",
     "RunResult",
@@ -57,43 +67,12 @@ __all__ = [
     "run_notebook",
 ]
 
-MESSAGE_LIMIT = 500
-"""Longest message kept for one cell error, characters."""
-
 OUTPUT_LIMIT = 10_000
 """Longest captured stdout/stderr kept for one run, characters (feedback only, never parsed)."""
-
-_CELL_FILENAME = re.compile(r"^<notebook cell (\d+)>$")
 
 
 class NotebookError(ValueError):
     """A file that is not a readable nbformat 4 notebook, or a malformed exercise layout."""
-
-
-@dataclass(frozen=True)
-class CellError:
-    """A code cell that raised while the notebook ran.
-
-    Attributes
-    ----------
-    index : int
-        Position of the cell in ``nb.cells`` (markdown cells count), from 0.
-    exc_type : str
-        Name of the exception's class, e.g. ``"NameError"``.
-    message : str
-        The exception's message, at most :data:`MESSAGE_LIMIT` characters.
-    line : int or None
-        Line of the cell where it was raised, from 1, when known.
-    """
-
-    index: int
-    exc_type: str
-    message: str
-    line: int | None = None
-
-    def __str__(self) -> str:
-        where = f"cell {self.index}" + (f", line {self.line}" if self.line else "")
-        return f"{where}: {self.exc_type}: {self.message}"
 
 
 @dataclass
@@ -105,7 +84,8 @@ class RunResult:
     namespace : dict
         The final namespace, in which every code cell ran (``__name__ == "__main__"``).
     errors : list of CellError
-        The cells that raised, in notebook order; execution went on with the next cell.
+        The cells that raised, in notebook order; execution went on with the next cell. As in
+        the jail (:func:`autograder.cells.capped`): at most 200, then one that counts the rest.
     output : str
         Captured stdout and stderr, cut at :data:`OUTPUT_LIMIT` characters. For feedback only.
     """
@@ -256,17 +236,6 @@ def exercise_cells(nb: nbformat.NotebookNode) -> dict[str, nbformat.NotebookNode
     return found
 
 
-def cell_filename(index: int) -> str:
-    """The file name under which cell ``index`` is compiled (it shows in tracebacks)."""
-    return f"<notebook cell {index}>"
-
-
-def cell_index_of(filename: str) -> int | None:
-    """The cell index of a :func:`cell_filename`, or ``None`` for any other file name."""
-    m = _CELL_FILENAME.match(filename)
-    return int(m.group(1)) if m else None
-
-
 def run_notebook(
     path_or_nb: str | os.PathLike[str] | nbformat.NotebookNode,
     *,
@@ -308,12 +277,7 @@ def run_notebook(
         workdir = None
     if cwd is not None:
         workdir = Path(cwd)
-    namespace: dict[str, Any] = {
-        "__name__": "__main__",
-        "__doc__": None,
-        "__builtins__": builtins,
-        "display": _display,
-    }
+    namespace = new_namespace()
     errors: list[CellError] = []
     output = _CappedText(OUTPUT_LIMIT)
     with _isolated(workdir, output) as plt:
@@ -324,34 +288,14 @@ def run_notebook(
             if not source.strip():
                 continue
             try:
-                code = compile(source, cell_filename(index), "exec", dont_inherit=True)
-                exec(code, namespace)
+                run_cell(namespace, index, source)
             except KeyboardInterrupt:
                 raise
             except BaseException as exc:  # SystemExit too: a cell must not end the grader
-                errors.append(_cell_error(index, exc))
+                errors.append(cell_error(index, exc))
             finally:
                 plt.close("all")
-    return RunResult(namespace=namespace, errors=errors, output=output.getvalue())
-
-
-def _display(*objs: Any, **kwargs: Any) -> None:
-    """Stand-in for IPython's ``display``: nothing is shown when grading."""
-
-
-def _cell_error(index: int, exc: BaseException) -> CellError:
-    line: int | None = None
-    if isinstance(exc, SyntaxError) and exc.filename == cell_filename(index):
-        line = exc.lineno
-        message = exc.msg
-    else:
-        message = str(exc)
-        for frame in traceback.extract_tb(exc.__traceback__):
-            if frame.filename == cell_filename(index):
-                line = frame.lineno
-    if len(message) > MESSAGE_LIMIT:
-        message = message[: MESSAGE_LIMIT - 4] + " ..."
-    return CellError(index=index, exc_type=type(exc).__name__, message=message, line=line)
+    return RunResult(namespace=namespace, errors=capped(errors), output=output.getvalue())
 
 
 class _CappedText(io.TextIOBase):
@@ -395,7 +339,7 @@ def _isolated(workdir: Path | None, output: _CappedText) -> Iterator[Any]:
             stack.enter_context(contextlib.redirect_stdout(output))
             stack.enter_context(contextlib.redirect_stderr(output))
             sys.stdin = io.StringIO("")
-            plt.show = _display
+            plt.show = display
             if workdir is not None:
                 os.chdir(workdir)
             yield plt

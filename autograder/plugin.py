@@ -34,7 +34,6 @@ from __future__ import annotations
 import copy
 import importlib
 import re
-import traceback
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import ModuleType
@@ -42,7 +41,8 @@ from typing import Any
 
 import pytest
 
-from autograder.notebook import cell_index_of
+from autograder.cells import MESSAGE_LIMIT, exc_message, first_line, where
+from autograder.jail.limits import Kind
 from labkit.exercises import exercises_in, get_exercise
 
 __all__ = [
@@ -57,9 +57,6 @@ __all__ = [
     "failure_message",
     "solutions_module",
 ]
-
-MESSAGE_LIMIT = 300
-"""Longest failure message kept per test, characters."""
 
 NOT_IMPLEMENTED = "not implemented yet"
 """The failure message of a test whose student function raised ``NotImplementedError``."""
@@ -86,10 +83,12 @@ class TestOutcome:
         Why it failed (first line, at most :data:`MESSAGE_LIMIT` characters); ``""`` if passed.
     nodeid : str
         The pytest node id, relative to the hidden tests' folder.
-    kind : str
-        ``""`` if passed; else why: ``"failed"`` (a wrong answer), ``"error"`` (the student's
-        code raised), ``"not_implemented"``, ``"missing"`` (no such function), ``"boundary"`` (a
-        result that may not cross from the jail), ``"timeout"`` or ``"crash"`` (the jail).
+    kind : Kind
+        :attr:`~autograder.jail.Kind.OK` (``""``) if passed; else why: ``"failed"`` (a wrong
+        answer), ``"error"`` (the student's code raised), ``"not_implemented"``, ``"missing"``
+        (no such function), ``"boundary"`` (a result that may not cross from the jail),
+        ``"timeout"`` or ``"crash"`` (the jail). A :class:`~autograder.jail.Kind`, itself a
+        string.
     """
 
     __test__ = False  # not a test class, whatever pytest thinks of the name
@@ -101,7 +100,7 @@ class TestOutcome:
     passed: bool
     message: str = ""
     nodeid: str = ""
-    kind: str = ""
+    kind: Kind = Kind.OK
 
 
 @dataclass
@@ -178,19 +177,19 @@ class StudentError(Exception):
         ``"cell 5, line 3"`` when the exception came from a notebook cell, else ``""``.
     """
 
-    kind = "error"
+    kind = Kind.ERROR
 
     def __init__(
         self, function: str, exc_type: str, message: str, where: str = "", kind: str = ""
     ) -> None:
         self.function, self.exc_type, self.message, self.where = function, exc_type, message, where
         if kind:
-            self.kind = kind
+            self.kind = Kind(kind)
         super().__init__(self.describe())
 
     def describe(self) -> str:
         """One line for feedback."""
-        if self.kind in ("timeout", "crash", "boundary", "missing"):
+        if self.kind in (Kind.TIMEOUT, Kind.CRASH, Kind.BOUNDARY, Kind.MISSING):
             return self.message  # the jail's own words: they name the function
         text = f"{self.function} raised {self.exc_type}"
         text += f": {self.message}" if self.message else ""
@@ -200,7 +199,7 @@ class StudentError(Exception):
 class NotImplementedByStudent(StudentError):
     """The student's function raised ``NotImplementedError``: the exercise is not done yet."""
 
-    kind = "not_implemented"
+    kind = Kind.NOT_IMPLEMENTED
 
     def describe(self) -> str:
         return NOT_IMPLEMENTED
@@ -267,10 +266,10 @@ class StudentFunction:
         out = remote(args, kwargs, return_args=return_args)
         if out.ok:
             return StudentCall(out.result, tuple(out.args), dict(out.kwargs))
-        if out.kind == "not_implemented":
+        if out.kind == Kind.NOT_IMPLEMENTED:
             raise NotImplementedByStudent(self.__name__, "NotImplementedError", "")
         raise StudentError(
-            self.__name__, out.exc_type, _first_line(out.message), out.where, kind=out.kind
+            self.__name__, out.exc_type, first_line(out.message), out.where, kind=out.kind
         )
 
     def __repr__(self) -> str:
@@ -288,34 +287,20 @@ class Student:
             raise AttributeError(name)
         if name not in self._namespace:
             message = f"the notebook defines no function named {name}"
-            raise StudentError(name, "NameError", message, kind="missing")
+            raise StudentError(name, "NameError", message, kind=Kind.MISSING)
         fn = self._namespace[name]
         if not callable(fn):
             kind = getattr(fn, "labkit_type_name", type(fn).__name__)
             message = f"the notebook's {name} is a {kind}, not a function"
-            raise StudentError(name, "TypeError", message, kind="missing")
+            raise StudentError(name, "TypeError", message, kind=Kind.MISSING)
         return StudentFunction(name, fn)
 
     def __dir__(self) -> list[str]:
         return sorted(k for k, v in self._namespace.items() if callable(v) and k[:1] != "_")
 
 
-def _first_line(text: str) -> str:
-    line = text.strip().split("\n", 1)[0].strip() if text.strip() else ""
-    return line if len(line) <= MESSAGE_LIMIT else line[: MESSAGE_LIMIT - 4] + " ..."
-
-
 def _student_error(function: str, exc: BaseException) -> StudentError:
-    where = ""
-    for frame in traceback.extract_tb(exc.__traceback__):
-        index = cell_index_of(frame.filename)
-        if index is not None:
-            where = f"cell {index}, line {frame.lineno}"
-    try:
-        message = str(exc)
-    except Exception:  # a student's exception whose __str__ raises
-        message = "(unprintable message)"
-    return StudentError(function, type(exc).__name__, _first_line(message), where)
+    return StudentError(function, type(exc).__name__, exc_message(exc), where(exc)[0])
 
 
 # ----------------------------------------------------------------------------- pytest hooks
@@ -422,13 +407,13 @@ def failure_message(excinfo: pytest.ExceptionInfo[BaseException]) -> str:
     """
     exc = excinfo.value
     if isinstance(exc, StudentError):
-        return _first_line(exc.describe())
+        return first_line(exc.describe())
     if isinstance(exc, pytest.fail.Exception | pytest.skip.Exception):
-        return _first_line(str(exc.msg)) or "failed"
+        return first_line(str(exc.msg)) or "failed"
     if isinstance(exc, AssertionError):
-        return _first_line(str(exc)) or "assertion failed"
+        return first_line(str(exc)) or "assertion failed"
     text = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-    return _first_line(text)
+    return first_line(text)
 
 
 @pytest.hookimpl(wrapper=True)
@@ -441,12 +426,12 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
     if report.failed and state["passed"] is not False:
         state["passed"] = False
         exc = call.excinfo.value if call.excinfo else None
-        state["kind"] = exc.kind if isinstance(exc, StudentError) else "failed"
+        state["kind"] = exc.kind if isinstance(exc, StudentError) else Kind.FAILED
         reason = failure_message(call.excinfo) if call.excinfo else "failed"
         state["message"] = reason if report.when != "teardown" else f"teardown: {reason}"
     elif report.skipped and state["passed"] is None:
         state["passed"] = False
-        state["kind"] = "failed"
+        state["kind"] = Kind.FAILED
         state["message"] = "skipped" + (f": {call.excinfo.value}" if call.excinfo else "")
     elif report.when == "call" and report.passed and state["passed"] is None:
         state["passed"] = True
@@ -463,7 +448,7 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
                     passed=passed,
                     message="" if passed else state["message"] or "failed",
                     nodeid=item.nodeid,
-                    kind="" if passed else state.get("kind", "failed"),
+                    kind=Kind.OK if passed else state.get("kind", Kind.FAILED),
                 )
             )
     return report

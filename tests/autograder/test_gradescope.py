@@ -155,7 +155,7 @@ def test_bundle_contents(bundle: Path, tmp_path: Path) -> None:
         requirements = z.read("requirements.txt").decode().split()
     for nb in ("00_robot_world", NB01, "02_occupancy_mapping"):
         assert f"autograder/hidden/test_{nb}.py" in names
-    assert {"solutions/__init__.py", "labkit/__init__.py", "autograder/jail_worker.py"} <= names
+    assert {"solutions/__init__.py", "labkit/__init__.py", "autograder/jail/worker.py"} <= names
     assert {"pyproject.toml", "gradescope.json", "labkit/data/worlds/office.json"} <= names
     assert "labkit/data/carmen/intel-corrected.log.gz" in names
     assert any(n.startswith("labkit/data/logs/") for n in names)
