@@ -198,18 +198,18 @@ class _Encoder:
             }
         if isinstance(value, list | tuple):
             kind = "tuple" if isinstance(value, tuple) else "list"
-            items = list.__iter__(value) if kind == "list" else tuple.__iter__(value)
+            items = list.__iter__(value) if isinstance(value, list) else tuple.__iter__(value)
             return {
                 "t": kind,
                 "v": [self(v, f"{where}[{i}]", depth + 1) for i, v in enumerate(items)],
             }
         if isinstance(value, dict):
-            items = []
+            pairs = []
             for k, v in dict.items(value):
                 if type(k) is not str:
                     raise BoundaryError(f"{where}: a dict key {type(k).__name__}, expected str")
-                items.append([k, self(v, f"{where}[{k!r}]", depth + 1)])
-            return {"t": "dict", "v": items}
+                pairs.append([k, self(v, f"{where}[{k!r}]", depth + 1)])
+            return {"t": "dict", "v": pairs}
         if isinstance(value, np.random.Generator):
             state = value.bit_generator.state
             return {"t": "rng", "state": self(state, f"{where}.state", depth + 1)}
@@ -427,7 +427,7 @@ def pack_frame(
     return b"".join([_HEAD.pack(_MAGIC, len(text), n_data), text, *blobs])
 
 
-def frame_lengths(head: bytes, *, caps: Caps = DEFAULT_CAPS) -> tuple[int, int]:
+def frame_lengths(head: bytes | bytearray, *, caps: Caps = DEFAULT_CAPS) -> tuple[int, int]:
     """``(json_bytes, data_bytes)`` announced by a frame's fixed header, checked against caps."""
     if len(head) != _HEAD.size:
         raise BoundaryError("a truncated frame header")

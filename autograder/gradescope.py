@@ -273,6 +273,7 @@ def results_for(
     from autograder.batch import gradescope_results
     from labkit.exercises import exercises_in
 
+    base: dict[str, Any]
     if record is None:
         base = {"execution_time": 0, "output": "", "tests": []}
         graded: dict[str, Any] = {}

@@ -259,6 +259,7 @@ def time_budget(seconds: float | None, what: str) -> Iterator[None]:
             f"neutralising magics) took longer than {seconds:g} s; refused"
         )
 
+    assert seconds is not None  # usable says so
     previous = signal.signal(signal.SIGALRM, expired)
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:

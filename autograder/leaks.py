@@ -463,8 +463,9 @@ def _check_unit(rel: Path, unit: _Unit, secrets: _Secrets) -> Iterator[Leak]:
             modules = [node.module]
         for module in modules:
             if module.split(".")[0] in PRIVATE_DIRS:
-                line = lines[node.lineno - 1].strip() if node.lineno <= len(lines) else ""
-                yield Leak(rel, "forbidden-import", f"{_at(unit.where, node.lineno)}: {line}")
+                at = getattr(node, "lineno", 1)  # an Import or ImportFrom statement has one
+                line = lines[at - 1].strip() if at <= len(lines) else ""
+                yield Leak(rel, "forbidden-import", f"{_at(unit.where, at)}: {line}")
     if unit.exercise:
         stubs = [
             node

@@ -155,9 +155,9 @@ def parse_notebook(raw: bytes, name: str, *, max_cells: int | None = None) -> nb
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        found = raw[exc.start : exc.start + 1]
+        bad = raw[exc.start : exc.start + 1]
         raise NotebookError(
-            f"{name} is not UTF-8 text (byte {found!r} at offset {exc.start}); "
+            f"{name} is not UTF-8 text (byte {bad!r} at offset {exc.start}); "
             "a notebook is a UTF-8 JSON file"
         ) from None
     try:
@@ -302,7 +302,8 @@ class _CappedText(io.TextIOBase):
     """A text sink that keeps the first ``limit`` characters and counts the rest."""
 
     def __init__(self, limit: int) -> None:
-        self._limit, self._parts, self._kept, self._dropped = limit, [], 0, 0
+        self._parts: list[str] = []
+        self._limit, self._kept, self._dropped = limit, 0, 0
 
     def writable(self) -> bool:
         return True

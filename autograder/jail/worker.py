@@ -133,7 +133,7 @@ class Worker:
         except Exception as exc:  # never the student's fault: say so
             self.send({**reply, "ok": False, "exc_type": "GraderError", "message": str(exc)})
             return
-        fn = self.namespace.get(name)
+        fn = self.namespace.get(name) if isinstance(name, str) else None
         if not callable(fn):
             message = f"the notebook defines no function named {name}"
             self.send(
@@ -356,7 +356,7 @@ class Host:
                 os._exit(code)
         for fd in fds:
             os.close(fd)
-        self.children[meta.get("id")] = pid
+        self.children[int(meta.get("id", -1))] = pid
         self.reply({"op": "spawned", "id": meta.get("id"), "pid": pid})
 
     def child(self, meta: dict[str, Any], fds: list[int]) -> int:
