@@ -4,10 +4,17 @@ from benchmarks._common import single_core
 
 single_core()
 
-from benchmarks import bench_filter, bench_grade, bench_mapping, bench_world  # noqa: E402
+from benchmarks import (  # noqa: E402
+    bench_demos,
+    bench_filter,
+    bench_grade,
+    bench_mapping,
+    bench_world,
+)
 
 if __name__ == "__main__":
     bench_world.main()
     bench_mapping.main()
     bench_filter.main()
     bench_grade.main()
+    bench_demos.main()

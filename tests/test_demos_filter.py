@@ -111,6 +111,63 @@ def test_stub_sampler_says_not_implemented_in_one_line() -> None:
     assert lines and all("sample_motion_velocity is not implemented yet" in x for x in lines)
 
 
+def grey_fraction(png: bytes) -> float:
+    """The share of a PNG's pixels that are grey (not white, not coloured)."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+    grey = (rgb.max(axis=2) < 230) & (rgb.max(axis=2) - rgb.min(axis=2) < 20)
+    return float(grey.mean())
+
+
+def test_unfinished_sampler_shows_a_message_and_no_disc() -> None:
+    """With the exercise unfinished the figure says so; the start disc no longer fills it.
+
+    Oracle: the pixels. The old frame was a grey disc over half the image (autoscaled to the
+    start pose alone); the message's box and the axes are a few percent.
+    """
+
+    def sample_motion_velocity(poses, v, omega, dt, alphas, rng):
+        raise NotImplementedError
+
+    with redirect_stdout(io.StringIO()):
+        demo = MotionCloudsWidget(MotionClouds(sample_motion_velocity))
+        ax = demo.figure.axes[0]
+        assert len(ax.patches) == 0 and len(ax.lines) == 0  # no robot disc, no heading
+        message = " ".join(t.get_text() for t in ax.texts)
+        assert "sample_motion_velocity" in message and "not implemented yet" in message
+        assert "not implemented yet" in ax.get_title()
+        assert grey_fraction(demo.last_png) < 0.06
+        # the plain class draws the same on any axes
+        plain = Figure().add_subplot()
+        demo.clouds.draw(plain)
+        assert len(plain.patches) == 0 and "not implemented yet" in plain.texts[0].get_text()
+
+
+def test_a_working_sampler_draws_the_start_disc_and_the_clouds() -> None:
+    demo = MotionCloudsWidget(MotionClouds(mm.sample_motion_velocity, n=200, steps=2))
+    ax = demo.figure.axes[0]
+    assert len(ax.patches) == 1 and len(ax.texts) == 0  # the start pose, no message
+    x0, x1, y0, y1 = *ax.get_xlim(), *ax.get_ylim()
+    for cloud in demo.clouds.clouds():  # the view holds every particle
+        assert np.all((x0 <= cloud[:, 0]) & (cloud[:, 0] <= x1))
+        assert np.all((y0 <= cloud[:, 1]) & (cloud[:, 1] <= y1))
+
+
+def test_small_slider_moves_keep_the_view_and_its_background() -> None:
+    demo = MotionCloudsWidget(MotionClouds(mm.sample_motion_velocity, n=500, steps=2))
+    view = demo.figure.axes[0].get_xlim()
+    for a1 in (0.055, 0.06, 0.065):
+        demo.alpha_sliders[0].value = a1
+    assert demo.frames == 4 and demo.backgrounds == 1
+    assert demo.figure.axes[0].get_xlim() == view
+    demo.command_sliders[2].value = 5.0  # 2.5 times the time: the clouds leave the view
+    assert demo.backgrounds == 2 and demo.figure.axes[0].get_xlim() != view
+    x0, x1, y0, y1 = *demo.figure.axes[0].get_xlim(), *demo.figure.axes[0].get_ylim()
+    last = demo.clouds.clouds()[-1]
+    assert np.all((x0 <= last[:, 0]) & (last[:, 0] <= x1) & (y0 <= last[:, 1]) & (last[:, 1] <= y1))
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [

@@ -331,7 +331,7 @@ def test_player_widget_sliders_recompute() -> None:
     demo = MappingPlayerWidget(MappingPlayer(log, GridSpec(0.5, 8, 8), integrate_scan))
     assert demo.frames == 1 and demo.last_png.startswith(b"\x89PNG")
     assert demo.beam_stride.max == 4  # down to 10 of 40 beams
-    demo.scan.value = 12
+    demo.scan.value = 13  # the 13th scan: index 12
     assert demo.player.k == 12 and demo.frames == 2
     assert demo.status.value.startswith("scan 13 of 20")
     demo.p_occ.value = 0.75
@@ -365,11 +365,11 @@ def test_player_widget_shows_an_error_and_keeps_going() -> None:
         return np.asarray(logodds) + 1.0
 
     demo = MappingPlayerWidget(MappingPlayer(log, GridSpec(1.0, 2, 2), fails_at_scan_index_4))
-    demo.scan.value = 3
+    demo.scan.value = 4
     assert demo.status.value.startswith("scan 4 of 7")
-    demo.scan.value = 6  # scan index 4 (the 5th scan) fails on the way
+    demo.scan.value = 7  # scan index 4 (the 5th scan) fails on the way
     assert demo.status.value == "error at scan 5: RuntimeError: late failure"
-    demo.scan.value = 2  # back before the failure: fine again
+    demo.scan.value = 3  # back before the failure: fine again
     assert demo.status.value.startswith("scan 3 of 7")
 
 
@@ -378,10 +378,35 @@ def test_mapping_player_factory_and_its_stub() -> None:
     box = mapping_player(log, GridSpec(1.0, 2, 2), halve_and_add, start=3, play_step=2)
     assert isinstance(box, widgets.VBox)
     assert box.demo.scan.value == 3 and box.demo.play.step == 2
-    with pytest.raises(ValueError, match="start"):
-        mapping_player(log, GridSpec(1.0, 2, 2), halve_and_add, start=7)
+    assert box.demo.player.k == 2  # the third scan
+    np.testing.assert_array_equal(
+        box.demo.player.map_at(2), loop_oracle(log, GridSpec(1.0, 2, 2), halve_and_add, 2)
+    )
+    assert mapping_player(log, GridSpec(1.0, 2, 2), halve_and_add, start=7).demo.player.k == 6
+    for bad in (0, 8, 2.5):
+        with pytest.raises(ValueError, match="start"):
+            mapping_player(log, GridSpec(1.0, 2, 2), halve_and_add, start=bad)
     with pytest.raises(NotImplementedError):
         mapping_player(log, GridSpec(1.0, 2, 2), stub)
+
+
+def test_player_widget_counts_scans_from_one_on_slider_play_label_and_title() -> None:
+    """The slider, the play button, the status line and the title name the same scan."""
+    log = toy_log(n_scans=7)
+    demo = MappingPlayerWidget(MappingPlayer(log, GridSpec(1.0, 2, 2), halve_and_add))
+    assert (demo.scan.min, demo.scan.max) == (1, 7) and (demo.play.min, demo.play.max) == (1, 7)
+    for shown in (1, 4, 7):
+        demo.scan.value = shown
+        assert demo.play.value == shown  # linked
+        assert demo.status.value.startswith(f"scan {shown} of 7")
+        assert demo.figure.axes[0].get_title().startswith(f"scan {shown} of 7,")
+        assert demo.player.k == shown - 1
+        np.testing.assert_array_equal(
+            demo.player.map_at(shown - 1),
+            loop_oracle(log, demo.player.grid, halve_and_add, shown - 1),
+        )
+    demo.play.value = 2  # the play button moves the slider and the frame with it
+    assert demo.scan.value == 2 and demo.status.value.startswith("scan 2 of 7")
 
 
 # ----------------------------------------------------------------------------- notebooks 01-02

@@ -15,11 +15,16 @@ update from the kernel (:mod:`labkit.demos.display`). In a real kernel through n
 student notebooks and the six demos (made, then moved, several times) run with no
 client-to-kernel message on the shell socket but the execute and kernel-info requests, no
 cell slower than a bound far below the timeout, and every demo's Output model showing a PNG.
+
+The frames themselves are blitted (:class:`labkit.demos.display.FigureWidget`: a kept
+background, only what changed drawn on it): each demo's frame after a change must be, pixel for
+pixel, matplotlib's own full draw of the same figure, while the background is drawn once.
 """
 
 from __future__ import annotations
 
 import base64
+import io
 import os
 import time
 from collections import Counter
@@ -179,6 +184,149 @@ def test_without_a_kernel_nothing_is_shown_and_lines_are_printed(capsys) -> None
     display.show_png(output, b"png")
     assert display.show_frame(output, lambda: print("line") or b"png") == b"png"
     assert output.outputs == () and capsys.readouterr().out == "line\n"
+
+
+# ----------------------------------------------------------------------------- blitted frames
+# name -> the i-th change of one control (a different value each time)
+CHANGES: dict[str, Callable[[Any, int], None]] = {
+    "drive_demo": lambda d, i: d.drive_short.click(),
+    "bresenham_explorer": lambda d, i: setattr(d.x1, "value", -6 + 2 * i),
+    "mapping_player": lambda d, i: setattr(d.scan, "value", 25 + i),
+    "motion_clouds": lambda d, i: setattr(d.alpha_sliders[0], "value", 0.06 + 0.005 * i),
+    "resampling_wheel_demo": lambda d, i: setattr(d.draw_slider, "value", 3 + i),
+    "tracking_demo": lambda d, i: setattr(d.time, "value", 5 + 3 * i),
+}
+
+
+def pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def full_draw(fig: Any) -> np.ndarray:
+    """The figure drawn from scratch, every artist (savefig draws the animated ones too)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return pixels(buf.getvalue())
+
+
+@pytest.mark.parametrize("name", list(DEMOS))
+def test_a_blitted_frame_shows_what_a_full_draw_of_the_figure_shows(name: str) -> None:
+    """Oracle: matplotlib's own full draw of the same figure, pixel for pixel."""
+    make, _ = DEMOS[name]
+    demo = make().demo
+    for i in range(4):
+        CHANGES[name](demo, i)
+        shown, full = pixels(demo.last_png), full_draw(demo.figure)
+        assert shown.shape == full.shape
+        assert np.any(shown != full, axis=2).mean() < 1e-3, f"frame {demo.frames} of {name}"
+    assert demo.frames == 5 and demo.backgrounds == 1  # each change drew on the kept background
+
+
+class Dots(display.FigureWidget):
+    """A toy demo: dots at ``xs`` (autoscaled), a title, a background that depends on ``key``."""
+
+    def __init__(self) -> None:
+        super().__init__(figsize=(3, 2), dpi=60)
+        self.xs, self.key, self.title = [0.0, 1.0], 0, "dots"
+        self.redraw()
+
+    def draw_background(self) -> None:
+        self.figure.add_subplot().set_ylabel(f"key {self.key}")
+
+    def background_key(self) -> int:
+        return self.key
+
+    def draw_frame(self) -> str:
+        ax = self.figure.axes[0]
+        ax.plot(self.xs, [0.5] * len(self.xs), "o")
+        ax.set_title(self.title)
+        return f"{len(self.xs)} dots"
+
+
+def test_the_background_is_drawn_again_only_for_a_new_key_or_new_limits() -> None:
+    dots = Dots()
+    assert (dots.frames, dots.backgrounds, dots.status.value) == (1, 1, "2 dots")
+    dots.xs = [0.2, 0.8]  # inside the autoscaled view: blitted
+    dots.redraw()
+    assert dots.backgrounds == 1 and len(dots.figure.axes[0].lines) == 1
+    dots.xs = [0.0, 5.0]  # the view grows: the ticks must follow
+    dots.redraw()
+    assert dots.backgrounds == 2 and dots.figure.axes[0].get_xlim()[1] > 5.0
+    dots.key = 1
+    dots.redraw()
+    assert dots.backgrounds == 3 and dots.figure.axes[0].get_ylabel() == "key 1"
+    dots.invalidate()
+    dots.redraw()
+    assert dots.backgrounds == 4
+    np.testing.assert_array_equal(pixels(dots.last_png), full_draw(dots.figure))
+
+
+def test_an_unchanged_title_is_restored_not_drawn_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    import matplotlib.text
+
+    dots = Dots()
+    drawn: list[str] = []
+    draw = matplotlib.text.Text.draw
+
+    def counting(self: Any, renderer: Any) -> None:
+        if self is dots.figure.axes[0].title:
+            drawn.append(self.get_text())
+        draw(self, renderer)
+
+    monkeypatch.setattr(matplotlib.text.Text, "draw", counting)
+    for xs in ([0.1, 0.9], [0.3, 0.7]):
+        dots.xs = xs
+        dots.redraw()
+        np.testing.assert_array_equal(pixels(dots.last_png), full_draw(dots.figure))
+    drawn.clear()
+    dots.xs = [0.4]
+    dots.redraw()  # same title: its pixels come back, the text is not laid out again
+    assert drawn == []
+    dots.title = "fewer dots"
+    dots.redraw()
+    assert drawn == ["fewer dots"]
+    np.testing.assert_array_equal(pixels(dots.last_png), full_draw(dots.figure))
+
+
+def test_a_frame_may_not_add_axes() -> None:
+    class Greedy(Dots):
+        def draw_frame(self) -> str:
+            self.figure.add_subplot(212)
+            return "more axes"
+
+    with pytest.raises(RuntimeError, match="must not add or remove axes"):
+        Greedy()
+
+
+def test_rgba_png_is_the_pixels_without_alpha() -> None:
+    rgba = np.random.default_rng(3).integers(0, 256, (37, 53, 4), dtype=np.uint8)
+    png = display.rgba_png(rgba)
+    assert png.startswith(PNG_SIGNATURE)
+    np.testing.assert_array_equal(pixels(png), rgba[:, :, :3])
+
+
+def test_a_thinned_scan_keeps_every_hit_and_some_of_draw_scans_rays() -> None:
+    from matplotlib.figure import Figure
+
+    from labkit.plotting import draw_scan
+    from labkit.scan import ScanGeometry
+
+    geometry = ScanGeometry(-0.5, 0.002, 640, 0.45, 4.0)
+    ranges = np.random.default_rng(8).uniform(0.3, 5.0, 640)  # some too near, some too far
+    pose, ax_all, ax_thin = (1.0, -2.0, 0.4), Figure().add_subplot(), Figure().add_subplot()
+    rays, far, hits = draw_scan(pose, ranges, geometry, ax=ax_all, mount_x=0.1)
+    thin = display.draw_scan_thinned(pose, ranges, geometry, ax_thin, mount_x=0.1, max_rays=100)
+    np.testing.assert_allclose(thin[-1].get_offsets(), hits.get_offsets())
+    kept = 0
+    for ours, theirs in zip(thin[:2], (rays, far), strict=True):
+        segments = {tuple(np.round(seg, 9).ravel()) for seg in theirs.get_segments()}
+        assert all(tuple(np.round(seg, 9).ravel()) in segments for seg in ours.get_segments())
+        assert ours.get_linestyle() == theirs.get_linestyle()
+        np.testing.assert_allclose(ours.get_color(), theirs.get_color())
+        kept += len(ours.get_segments())
+    assert 90 <= kept <= 100
 
 
 # ----------------------------------------------------------------------------- real kernel

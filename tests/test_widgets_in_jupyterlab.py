@@ -20,7 +20,9 @@ Two layers, each the way a student meets the demos:
    Playwright's Python API; no ``playwright install``), all cells are run with JupyterLab's own
    command, the widget DOM is waited for (``.jupyter-widgets``, ``.widget-slider``, an
    ``<img>`` in each Output area), then a slider is moved with the keyboard and the image's
-   ``src`` must change. The time from key press to new image is printed, not asserted.
+   ``src`` must change. The time from key press to new image is printed, not asserted (it is
+   ``make bench``'s ``demos.redraw_ms``, measured for all six demos by
+   ``benchmarks/bench_demos.py`` with the same machinery, :mod:`benchmarks._jupyterlab`).
 """
 
 from __future__ import annotations
@@ -30,14 +32,8 @@ import copy
 import hashlib
 import json
 import os
-import shutil
-import signal
-import socket
 import struct
-import subprocess
-import sys
 import time
-import urllib.request
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -47,6 +43,8 @@ from typing import Any, NoReturn
 import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_notebook
+
+from benchmarks import _jupyterlab as browser
 
 REPO = Path(__file__).resolve().parents[1]
 VIEW_MIME = "application/vnd.jupyter.widget-view+json"
@@ -365,17 +363,6 @@ def test_moving_a_control_puts_a_fresh_png_in_the_output(kernel_run: KernelRun, 
 # ----------------------------------------------------------------------------- layer 2: browser
 BROWSER_DEMOS = ("bresenham_explorer", "motion_clouds", "resampling_wheel_demo")
 REQUIRE_BROWSER = os.environ.get("LABKIT_REQUIRE_BROWSER") == "1"
-WAIT_MS = 90_000  # generous: two cores shared with other jobs
-
-# JupyterLab user settings for the test: every cell rendered (no windowing, so a cell below
-# the fold has its DOM too) and no news or update toasts over the notebook.
-LAB_SETTINGS = {
-    "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
-    "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
-        "fetchNews": "false",
-        "checkForUpdates": False,
-    },
-}
 
 
 def skip_or_fail(reason: str) -> NoReturn:
@@ -385,154 +372,29 @@ def skip_or_fail(reason: str) -> NoReturn:
     pytest.skip(reason)
 
 
-def chromium_path() -> str | None:
-    """Debian's Chromium, or ``LABKIT_CHROMIUM`` when set; Playwright's own builds are not used."""
-    if "LABKIT_CHROMIUM" in os.environ:
-        given = os.environ["LABKIT_CHROMIUM"]
-        return given if os.access(given, os.X_OK) else None
-    for candidate in (shutil.which("chromium"), shutil.which("chromium-browser")):
-        if candidate:
-            return candidate
-    return "/usr/bin/chromium" if os.access("/usr/bin/chromium", os.X_OK) else None
-
-
 @pytest.fixture(scope="module")
 def chromium() -> str:
     """The Chromium to drive, once Playwright and JupyterLab are known to be there."""
-    executable = chromium_path()
-    if executable is None:
-        skip_or_fail("no Chromium found (apt-get install chromium, or set LABKIT_CHROMIUM)")
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        skip_or_fail("Playwright is not installed (pip install playwright, the [dev] extra)")
-    try:
-        import jupyterlab  # noqa: F401
-    except ImportError:
-        skip_or_fail("JupyterLab is not installed (the [lab] extra)")
+    reason = browser.missing()
+    if reason is not None:
+        skip_or_fail(reason)
+    executable = browser.chromium_path()
+    assert executable is not None
     return executable
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def build_browser_notebook() -> nbformat.NotebookNode:
-    cells = [new_code_cell(SETUP)] + [new_code_cell(DEMOS[n].make) for n in BROWSER_DEMOS]
-    nb = new_notebook(cells=cells)
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3 (ipykernel)",
-        "language": "python",
-    }
-    return nb
-
-
-@dataclass
-class Lab:
-    url: str  # of the notebook, token included
-    log: Path
-    proc: subprocess.Popen[bytes]
-
-    def log_tail(self, n: int = 3000) -> str:
-        try:
-            return self.log.read_text(errors="replace")[-n:]
-        except OSError:
-            return "(no server log)"
+    return browser.notebook_of([SETUP] + [DEMOS[n].make for n in BROWSER_DEMOS])
 
 
 @pytest.fixture(scope="module")
-def lab(chromium: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Lab]:
+def lab(chromium: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[browser.Lab]:
     """JupyterLab on a free port with a token, serving a folder with one generated notebook."""
-    base = tmp_path_factory.mktemp("lab")
-    root, home = base / "notebooks", base / "jupyter"
-    root.mkdir()
-    nbformat.write(build_browser_notebook(), root / "widgets.ipynb")
-    for rel, data in LAB_SETTINGS.items():
-        path = home / "settings" / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(data))
-    port, token = free_port(), "labkit-widgets-test-token"
-    cmd = [
-        sys.executable, "-m", "jupyterlab", "--no-browser",
-        "--ServerApp.ip=127.0.0.1", f"--ServerApp.port={port}",
-        f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}",
-        "--LabApp.expose_app_in_browser=True",  # window.jupyterapp: run cells by command
-    ]  # fmt: skip
-    if os.geteuid() == 0:
-        cmd.append("--allow-root")
-    env = {
-        **os.environ,
-        "JUPYTER_CONFIG_DIR": str(home / "config"),
-        "JUPYTER_RUNTIME_DIR": str(home / "runtime"),
-        "JUPYTERLAB_SETTINGS_DIR": str(home / "settings"),
-        "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces"),
-        "MPLBACKEND": "Agg",
-    }
-    log = base / "server.log"
-    with log.open("wb") as sink:
-        proc = subprocess.Popen(
-            cmd, cwd=root, env=env, stdout=sink, stderr=subprocess.STDOUT, start_new_session=True
-        )
-    server = Lab(f"http://127.0.0.1:{port}/lab/tree/widgets.ipynb?token={token}", log, proc)
     try:
-        status = f"http://127.0.0.1:{port}/api/status?token={token}"
-        deadline = time.monotonic() + 90
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"JupyterLab exited with {proc.returncode}:\n{server.log_tail()}")
-            try:
-                with urllib.request.urlopen(status, timeout=2):
-                    break
-            except OSError:
-                if time.monotonic() > deadline:
-                    pytest.fail(f"JupyterLab did not answer within 90 s:\n{server.log_tail()}")
-                time.sleep(0.3)
-        yield server
-    finally:
-        try:
-            os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout=15)
-        except ProcessLookupError:
-            pass
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=15)
-
-
-def cell_image_src(page: Any, cell: int) -> str | None:
-    """The ``src`` of the image in the Output widget of code cell ``cell`` (None if none)."""
-    return page.evaluate(
-        "(i) => { const c = document.querySelectorAll('.jp-CodeCell')[i];"
-        " const img = c && c.querySelector('.widget-output img'); return img ? img.src : null; }",
-        cell,
-    )
-
-
-def wait_for_new_image(page: Any, cell: int, old: str | None) -> None:
-    page.wait_for_function(
-        "([i, old]) => { const c = document.querySelectorAll('.jp-CodeCell')[i];"
-        " const img = c && c.querySelector('.widget-output img');"
-        " return !!img && img.src.startsWith('data:image/png;base64,') && img.src !== old; }",
-        arg=[cell, old],
-        timeout=WAIT_MS,
-    )
-
-
-def open_and_run_all(page: Any, url: str) -> None:
-    """Open the notebook, wait for its kernel, run every cell, wait for every first frame."""
-    page.goto(url, wait_until="domcontentloaded")
-    page.wait_for_function(
-        "() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
-        " const s = w && w.sessionContext && w.sessionContext.session;"
-        " return !!(s && s.kernel && s.kernel.status === 'idle'); }",
-        timeout=WAIT_MS,
-    )
-    page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
-    for i in range(1, len(BROWSER_DEMOS) + 1):
-        wait_for_new_image(page, i, None)
+        with browser.jupyterlab(build_browser_notebook(), tmp_path_factory.mktemp("lab")) as lab:
+            yield lab
+    except browser.LabError as exc:
+        pytest.fail(str(exc))
 
 
 def check_widget_dom(page: Any) -> None:
@@ -551,40 +413,21 @@ def check_widget_dom(page: Any) -> None:
         assert cells.nth(i).locator(".widget-output img").count() == 1, name
 
 
-def slider_in(page: Any, cell: int, label: str) -> Any:
-    return (
-        page.locator(".jp-CodeCell")
-        .nth(cell)
-        .locator(".widget-slider", has=page.locator("label", has_text=label))
-    )
-
-
-def press_and_time(page: Any, cell: int, handle: Any, key: str) -> float:
-    """Press ``key`` on a slider handle; seconds until the cell's image is a new one."""
-    old = cell_image_src(page, cell)
-    handle.focus()
-    t0 = time.perf_counter()
-    handle.press(key)
-    wait_for_new_image(page, cell, old)
-    return time.perf_counter() - t0
-
-
-def test_widgets_run_in_jupyterlab_in_chromium(chromium: str, lab: Lab, capsys) -> None:
+def test_widgets_run_in_jupyterlab_in_chromium(chromium: str, lab: browser.Lab, capsys) -> None:
     from playwright.sync_api import Error as PlaywrightError
     from playwright.sync_api import sync_playwright
 
-    args = ["--disable-dev-shm-usage"] + (["--no-sandbox"] if os.geteuid() == 0 else [])
     with sync_playwright() as pw:
         try:
-            browser = pw.chromium.launch(executable_path=chromium, headless=True, args=args)
+            chrome = browser.launch_chromium(pw, chromium)
         except PlaywrightError as exc:
             skip_or_fail(f"Playwright could not start {chromium}: {str(exc).splitlines()[0]}")
         try:
-            page = browser.new_page(viewport={"width": 1400, "height": 1000})
-            page.set_default_timeout(WAIT_MS)
+            page = chrome.new_page(viewport={"width": 1400, "height": 1000})
+            page.set_default_timeout(browser.WAIT_MS)
             t0 = time.perf_counter()
             try:
-                open_and_run_all(page, lab.url)
+                browser.open_and_run_all(page, lab.url, list(range(1, len(BROWSER_DEMOS) + 1)))
             except PlaywrightError as exc:
                 shot = lab.log.parent / "failed.png"
                 page.screenshot(path=str(shot))
@@ -594,32 +437,37 @@ def test_widgets_run_in_jupyterlab_in_chromium(chromium: str, lab: Lab, capsys) 
 
             # an IntSlider moved with the keyboard (continuous updates): a new frame each step
             bres = 1 + BROWSER_DEMOS.index("bresenham_explorer")
-            x1 = slider_in(page, bres, "x1")
+            x1 = browser.slider_in(page, bres, "x1")
             assert x1.locator(".widget-readout").inner_text().strip() == "7"
             int_steps = []
             for expected in ("6", "5", "4"):
-                int_steps.append(
-                    press_and_time(page, bres, x1.locator(".noUi-handle"), "ArrowLeft")
-                )
+                handle = x1.locator(".noUi-handle")
+                int_steps.append(browser.press_and_time(page, bres, handle, "ArrowLeft"))
                 assert x1.locator(".widget-readout").inner_text().strip() == expected
             # a FloatSlider with continuous_update=False: the key press is a finished change
             clouds = 1 + BROWSER_DEMOS.index("motion_clouds")
-            a1 = slider_in(page, clouds, "α1")
-            float_step = press_and_time(page, clouds, a1.locator(".noUi-handle"), "ArrowRight")
+            a1 = browser.slider_in(page, clouds, "α1")
+            handle = a1.locator(".noUi-handle")
+            float_step = browser.press_and_time(page, clouds, handle, "ArrowRight")
             assert a1.locator(".widget-readout").inner_text().strip() == "0.055"
             # a button clicked with the mouse
             wheel = 1 + BROWSER_DEMOS.index("resampling_wheel_demo")
-            old = cell_image_src(page, wheel)
-            t1 = time.perf_counter()
-            page.locator(".jp-CodeCell").nth(wheel).get_by_role("button", name="spin again").click()
-            wait_for_new_image(page, wheel, old)
-            click = time.perf_counter() - t1
+            button = (
+                page.locator(".jp-CodeCell").nth(wheel).get_by_role("button", name="spin again")
+            )
+            click = browser.click_and_time(page, wheel, button)
         finally:
-            browser.close()
+            chrome.close()
+    for change in (*int_steps, float_step, click):  # the page saw the input, then the image
+        assert 0 < change.seconds <= change.roundtrip + 0.05
+
+    def ms(change: browser.Change) -> str:
+        return f"{1e3 * change.seconds:.0f}"
+
     with capsys.disabled():
         print(
             f"\nJupyterLab + Chromium: page open to first frames {first_frames:.1f} s; "
-            "change -> new image: x1 slider "
-            + ", ".join(f"{1e3 * s:.0f}" for s in int_steps)
-            + f" ms; α1 slider {1e3 * float_step:.0f} ms; button {1e3 * click:.0f} ms"
+            "change -> new image (in the page): x1 slider "
+            + ", ".join(map(ms, int_steps))
+            + f" ms; α1 slider {ms(float_step)} ms; button {ms(click)} ms"
         )

@@ -1,8 +1,11 @@
 """Interactive demos for the notebooks (ipywidgets).
 
-Each demo keeps its logic in a plain Python class that runs and tests without a browser, and
-wraps it in a thin widget layer. The demos of the exercises take the function to demonstrate as
-a parameter: the student's own, or the reference in a lecture.
+Each demo keeps its logic in a plain Python class that runs and tests without a browser (it
+draws itself on any axes: ``draw_static`` what stays, ``draw_state`` what moves, ``draw``
+both), and wraps it in a thin widget layer: a :class:`~labkit.demos.display.FigureWidget`
+that keeps one figure, draws the static part once as a background and each frame only what
+changed (a redraw in tens of milliseconds). The demos of the exercises take the function to
+demonstrate as a parameter: the student's own, or the reference in a lecture.
 
 * :mod:`~labkit.demos.drive`: teleoperate the simulated robot with sliders and buttons
   (:class:`~labkit.demos.drive.DriveSession`, :func:`~labkit.demos.drive.drive_demo`).
@@ -13,6 +16,9 @@ a parameter: the student's own, or the reference in a lecture.
   with sliders for the mapping parameters
   (:class:`~labkit.demos.mapping_player.MappingPlayer`,
   :func:`~labkit.demos.mapping_player.mapping_player`).
+* :mod:`~labkit.demos.motion_clouds`, :mod:`~labkit.demos.resampling_wheel`,
+  :mod:`~labkit.demos.tracking`: sample clouds of a motion model, the resampling wheel, a
+  particle filter tracking a recorded run (notebooks 03-04).
 """
 
 from labkit.demos.bresenham_explorer import (

@@ -24,15 +24,16 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.collections import LineCollection, PatchCollection
 from matplotlib.patches import Rectangle
+from matplotlib.ticker import MaxNLocator
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.demos.display import figure_png, show_png
+from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
     import ipywidgets
@@ -107,7 +108,8 @@ def draw_cells(
     else:
         style = {"facecolor": "none", "edgecolor": color, "linewidth": 2.0}
     style.update(kwargs)
-    collection = ax.add_collection(PatchCollection(squares, **style))
+    collection = PatchCollection(squares, **style)
+    ax.add_collection(collection)
     if label is not None:
         proxy = {k: v for k, v in style.items() if k in ("facecolor", "edgecolor", "alpha")}
         ax.add_patch(Rectangle((np.nan, np.nan), 0, 0, label=label, **proxy))
@@ -130,7 +132,9 @@ def draw_cell_lines(
     xs = ox + resolution * np.arange(ix_range[0], ix_range[1] + 2)
     ys = oy + resolution * np.arange(iy_range[0], iy_range[1] + 2)
     segments = [[(x, ys[0]), (x, ys[-1])] for x in xs] + [[(xs[0], y), (xs[-1], y)] for y in ys]
-    return ax.add_collection(LineCollection(segments, colors=color, linewidths=0.6, zorder=0))
+    lines = LineCollection(segments, colors=color, linewidths=0.6, zorder=0)
+    ax.add_collection(lines)
+    return lines
 
 
 def cell_problems(cells: ArrayLike, start: Sequence[int], end: Sequence[int]) -> list[str]:
@@ -299,6 +303,8 @@ class BresenhamExplorer:
     def draw(self, ax: Axes, show_traversal: bool = True) -> list[str]:
         """Draw the grid, the exact traversal (optional), Bresenham's cells and the ideal line.
 
+        The same as :meth:`draw_static` then :meth:`draw_state`.
+
         Parameters
         ----------
         ax : matplotlib Axes
@@ -311,13 +317,55 @@ class BresenhamExplorer:
         list of str
             The problems found with the Bresenham cells (see :func:`cell_problems`).
         """
+        self.draw_static(ax)
+        return self.draw_state(ax, show_traversal=show_traversal)
+
+    def draw_static(self, ax: Axes) -> None:
+        """Draw what does not depend on the end points: grid lines, limits, labels, a legend.
+
+        The legend sits below the axes, where no cell can cover it.
+        """
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
         lo, hi = -self.span - 1, self.span + 1
         draw_cell_lines(ax, (lo, hi - 1), (lo, hi - 1))
+        ax.set(xlim=(lo, hi), ylim=(lo, hi), aspect="equal", xlabel="ix", ylabel="iy")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        handles: list[Any] = [Patch(facecolor=BRESENHAM_COLOR, alpha=0.6, label="Bresenham")]
+        if self.traversal_fn is not None:
+            handles.append(Patch(fill=False, edgecolor=TRAVERSAL_COLOR, label="exact traversal"))
+        handles += [
+            Line2D([], [], color="k", lw=1.2, label="ideal line"),
+            Line2D([], [], ls="", marker="o", color="tab:green", ms=6, label="start"),
+            Line2D([], [], ls="", marker="s", color="tab:red", ms=6, label="end"),
+        ]
+        ax.legend(
+            handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=len(handles),
+            fontsize=7, frameon=False, handlelength=1.5, columnspacing=1.2,
+        )  # fmt: skip
+
+    def draw_state(self, ax: Axes, show_traversal: bool = True) -> list[str]:
+        """Draw the exact traversal (optional), Bresenham's cells, the ideal line and a title.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw, after :meth:`draw_static` (the axis limits are left as they are).
+        show_traversal : bool
+            Also outline the cells of the exact traversal (when there is one).
+
+        Returns
+        -------
+        list of str
+            The problems found with the Bresenham cells (see :func:`cell_problems`).
+        """
         cells = self.cells()
         problems = cell_problems(cells, self.start, self.end)
         drawable = cells.ndim == 2 and cells.shape[1:] == (2,) and cells.dtype.kind in "iuf"
         if drawable and cells.size:
-            draw_cells(cells, ax, label=f"Bresenham: {len(cells)} cells")
+            draw_cells(cells, ax, label="Bresenham")
         traversal = self.traversal() if show_traversal else None
         if traversal is not None and traversal.ndim == 2 and traversal.shape[1:] == (2,):
             draw_cells(
@@ -325,21 +373,22 @@ class BresenhamExplorer:
                 ax,
                 color=TRAVERSAL_COLOR,
                 fill=False,
-                label=f"exact traversal: {len(traversal)} cells",
+                label="exact traversal",
             )
         c0 = (self.x0 + 0.5, self.y0 + 0.5)
         c1 = (self.x1 + 0.5, self.y1 + 0.5)
         ax.plot([c0[0], c1[0]], [c0[1], c1[1]], "k-", lw=1.2, label="ideal line")
-        ax.plot(*c0, "o", color="tab:green", ms=6, label=f"start {list(self.start)}")
-        ax.plot(*c1, "s", color="tab:red", ms=6, label=f"end {list(self.end)}")
-        ax.set(xlim=(lo, hi), ylim=(lo, hi), aspect="equal", xlabel="ix", ylabel="iy")
-        ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
-        verdict = "; ".join(problems) if problems else "end cells included, 8-connected"
-        ax.set_title(f"{list(self.start)} -> {list(self.end)}: {verdict}", fontsize=8)
+        ax.plot(*c0, "o", color="tab:green", ms=6, label="start")
+        ax.plot(*c1, "s", color="tab:red", ms=6, label="end")
+        verdict = problems[0] if problems else "end cells included, 8-connected"
+        if len(problems) > 1:
+            verdict += f" (+{len(problems) - 1} more)"
+        ax.set_title(verdict, fontsize=8)
+        ax.set_title(f"{list(self.start)} -> {list(self.end)}", loc="left", fontsize=8)
         return problems
 
 
-class BresenhamExplorerWidget:
+class BresenhamExplorerWidget(FigureWidget):
     """The widget over a :class:`BresenhamExplorer`: four sliders, a checkbox and a figure.
 
     Parameters
@@ -367,14 +416,20 @@ class BresenhamExplorerWidget:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The grid lines, ticks, labels and the legend are the background
+    (:class:`~labkit.demos.display.FigureWidget`): a frame draws only the cells, the lines and
+    the title.
     """
 
     def __init__(
         self, explorer: BresenhamExplorer, figsize: tuple[float, float] = (5.5, 5.5), dpi: int = 80
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi)
         self.explorer = explorer
         s = explorer.span
 
@@ -390,65 +445,46 @@ class BresenhamExplorerWidget:
             description="exact traversal",
             disabled=explorer.traversal_fn is None,
         )
-        self.status = w.Label()
-        self.output = w.Output()
         for control in (self.x0, self.y0, self.x1, self.y1, self.show_traversal):
             control.observe(lambda _change: self._changed(), names="value")
-        self.widget = w.VBox(
-            [
-                w.HBox([self.x0, self.y0]),
-                w.HBox([self.x1, self.y1]),
-                self.show_traversal,
-                self.status,
-                self.output,
-            ]
-        )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self._figure.subplots_adjust(left=0.1, right=0.97, bottom=0.08, top=0.93)
-        self._ax = self._figure.add_subplot()
-        self._artists: list[Any] = []
-        self.frames = 0
-        self.last_png = b""
+        self.layout(w.HBox([self.x0, self.y0]), w.HBox([self.x1, self.y1]), self.show_traversal)
         explorer.cells()  # a stub raises NotImplementedError here, before anything is shown
         self.redraw()
+
+    @property
+    def _ax(self) -> Axes:
+        return self.figure.axes[0]
 
     def _changed(self) -> None:
         self.explorer.set_endpoints(self.x0.value, self.y0.value, self.x1.value, self.y1.value)
         self.redraw()
 
-    def render(self) -> tuple[bytes, str]:
-        """Draw the explorer on the widget's figure: ``(PNG bytes, status text)``.
+    def draw_background(self) -> None:
+        """The grid lines, limits and labels, on one axes."""
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(left=0.1, right=0.97, bottom=0.13, top=0.93)
+        self.explorer.draw_static(ax)
 
-        The axes is kept from one frame to the next (its ticks and labels are reused) and only
-        what the previous frame added is removed, which roughly halves the time of a redraw.
-        """
+    def background_key(self) -> Hashable:
+        """The span of the end points (the grid drawn)."""
+        return self.explorer.span
+
+    def draw_frame(self) -> str:
+        """The explorer's cells and lines; the cells found, their problems or an error."""
         ax = self._ax
-        for artist in self._artists:
-            artist.remove()
-        before = set(ax.get_children())
         try:
-            problems = self.explorer.draw(ax, show_traversal=bool(self.show_traversal.value))
+            problems = self.explorer.draw_state(ax, show_traversal=bool(self.show_traversal.value))
         except Exception as exc:  # the explored function's error, shown instead of lost
             status = f"error: {type(exc).__name__}: {exc}"
-            ax.set_title(status[:80], fontsize=8)
-        else:
-            n = len(self.explorer.last_cells) if self.explorer.last_cells is not None else 0
-            status = f"{n} cells" + (f"; problems: {'; '.join(problems)}" if problems else "")
-            if self.show_traversal.value and self.explorer.traversal_note:
-                status += f" ({self.explorer.traversal_note})"
-        self._artists = [a for a in ax.get_children() if a not in before]
-        return figure_png(self._figure), status
-
-    def redraw(self) -> None:
-        """Redraw the figure in the output area (in place) and update the status line.
-
-        Without a running kernel (a script, the grader) the figure is rendered but not shown.
-        """
-        png, status = self.render()
-        self.last_png = png
-        self.frames += 1
-        self.status.value = status
-        show_png(self.output, png)
+            ax.set_title(status[:60], fontsize=8)
+            ex = self.explorer
+            ax.set_title(f"{list(ex.start)} -> {list(ex.end)}", loc="left", fontsize=8)
+            return status
+        n = len(self.explorer.last_cells) if self.explorer.last_cells is not None else 0
+        status = f"{n} cells" + (f"; problems: {'; '.join(problems)}" if problems else "")
+        if self.show_traversal.value and self.explorer.traversal_note:
+            status += f" ({self.explorer.traversal_note})"
+        return status
 
 
 def bresenham_explorer(

@@ -26,13 +26,16 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Hashable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from matplotlib.collections import PatchCollection
+from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
-from labkit.demos.display import figure_png, show_png
-from labkit.plotting import draw_robot, draw_scan, draw_trajectory, draw_world
+from labkit.demos.display import FigureWidget, draw_scan_thinned
+from labkit.plotting import MOVABLE_COLOR, draw_robot, draw_trajectory, draw_world
 from labkit.scan import ScanGeometry
 from labkit.world.robot import RobotConfig
 from labkit.world.sensors import LaserConfig, kinect_config, lidar360_config
@@ -170,6 +173,8 @@ class DriveSession:
     def draw(self, ax: Axes, show_scan: bool = True, zoom: bool = True) -> None:
         """Draw the world (boxes where they are now), the path so far, the robot and its scan.
 
+        The same as :meth:`draw_static` then :meth:`draw_state`.
+
         Parameters
         ----------
         ax : matplotlib Axes
@@ -179,27 +184,53 @@ class DriveSession:
         zoom : bool
             Zoom to the world's solids (:meth:`World.content_bounds`) instead of its whole area.
         """
+        self.draw_static(ax, zoom=zoom)
+        self.draw_state(ax, show_scan=show_scan)
+
+    def draw_static(self, ax: Axes, zoom: bool = True) -> None:
+        """Draw what never moves: walls, fixed obstacles, the start pose; set the limits.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw.
+        zoom : bool
+            Zoom to the world's solids (:meth:`World.content_bounds`) instead of its whole area.
+        """
         draw_world(
-            self.world,
-            ax=ax,
-            movable_polygons=self.sim.box_polygons(),
-            show_start=True,
+            self.world, ax=ax, movable_polygons=[], show_start=True,
             limits="content" if zoom else "area",
-        )
+        )  # fmt: skip
+
+    def draw_state(self, ax: Axes, show_scan: bool = True) -> None:
+        """Draw what moves: the boxes where they are now, the path, the robot, its scan, a title.
+
+        The scan's hits are all drawn, its rays thinned to about a hundred
+        (:func:`~labkit.demos.display.draw_scan_thinned`); the title says the time, the status
+        line of the widget the pose.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw, after :meth:`draw_static` (the axis limits are left as they are).
+        show_scan : bool
+            Draw the latest scan (when there is a laser).
+        """
+        boxes = [Polygon(p, closed=True) for p in self.sim.box_polygons()]
+        if boxes:
+            ax.add_collection(
+                PatchCollection(boxes, facecolor=MOVABLE_COLOR, edgecolor="0.2", linewidth=0.8)
+            )
         draw_trajectory(self.path, ax=ax, color="tab:blue", lw=1.0)
         pose = self.pose
         scan = self.scan() if show_scan else None
         if scan is not None and self.laser is not None:
-            draw_scan(pose, scan[0], scan[1], ax=ax, mount_x=self.laser.mount_x)
+            draw_scan_thinned(pose, scan[0], scan[1], ax, mount_x=self.laser.mount_x)
         draw_robot(pose, ax=ax, radius=self.robot.radius)
-        x, y, th = pose
-        ax.set_title(
-            f"{self.world.name}  t = {self.t:.1f} s  pose = ({x:.2f} m, {y:.2f} m, {th:.2f} rad)",
-            fontsize=9,
-        )
+        ax.set_title(f"{self.world.name}, t = {self.t:.1f} s", fontsize=9)
 
 
-class DriveDemo:
+class DriveDemo(FigureWidget):
     """The widget over a :class:`DriveSession`: sliders, buttons, a checkbox and a figure.
 
     Parameters
@@ -209,7 +240,7 @@ class DriveDemo:
     figsize : tuple of float
         Figure size, inches.
     dpi : int
-        Figure resolution; small keeps a redraw well under 100 ms.
+        Figure resolution; small keeps a redraw fast.
 
     Attributes
     ----------
@@ -229,14 +260,19 @@ class DriveDemo:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The walls and the start pose are the background (:class:`~labkit.demos.display.FigureWidget`):
+    a frame draws only the boxes, the path, the scan and the robot.
     """
 
     def __init__(
         self, session: DriveSession, figsize: tuple[float, float] = (5.5, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi)
         self.session = session
         cfg = session.robot
         self.v = w.FloatSlider(
@@ -259,23 +295,14 @@ class DriveDemo:
         self.drive_long = w.Button(description="drive 2 s", icon="forward")
         self.reset = w.Button(description="reset", icon="undo")
         self.show_scan = w.Checkbox(value=True, description="show scan")
-        self.status = w.Label()
-        self.output = w.Output()
         self.drive_short.on_click(lambda _b: self._drive(0.5))
         self.drive_long.on_click(lambda _b: self._drive(2.0))
         self.reset.on_click(lambda _b: self._reset())
         self.show_scan.observe(lambda _change: self.redraw(), names="value")
-        self.widget = w.VBox(
-            [
-                w.HBox([self.v, self.omega]),
-                w.HBox([self.drive_short, self.drive_long, self.reset, self.show_scan]),
-                self.status,
-                self.output,
-            ]
+        self.layout(
+            w.HBox([self.v, self.omega]),
+            w.HBox([self.drive_short, self.drive_long, self.reset, self.show_scan]),
         )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self.frames = 0
-        self.last_png = b""
         self.redraw()
 
     def _drive(self, seconds: float) -> None:
@@ -290,25 +317,21 @@ class DriveDemo:
         self.session.reset()
         self.redraw()
 
-    def render(self) -> bytes:
-        """Draw the session on the widget's figure and return it as PNG bytes."""
-        fig = self._figure
-        fig.clear()
-        ax = fig.add_subplot()
-        self.session.draw(ax, show_scan=bool(self.show_scan.value))
-        fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)  # tight_layout: +20 ms
-        return figure_png(fig)
+    def draw_background(self) -> None:
+        """The walls, fixed obstacles and start pose, on one axes."""
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)
+        self.session.draw_static(ax)
 
-    def redraw(self) -> None:
-        """Redraw the figure in the output area (in place: the old one is cleared first)."""
-        png = self.render()
-        self.last_png = png
-        self.frames += 1
+    def background_key(self) -> Hashable:
+        """The world (a new one after ``session.world`` is replaced)."""
+        return id(self.session.world)
+
+    def draw_frame(self) -> str:
+        """The boxes, the path, the scan and the robot; the pose as the status line."""
+        self.session.draw_state(self.figure.axes[0], show_scan=bool(self.show_scan.value))
         x, y, th = self.session.pose
-        self.status.value = (
-            f"t = {self.session.t:.1f} s, pose = ({x:.2f} m, {y:.2f} m, {th:.2f} rad)"
-        )
-        show_png(self.output, png)
+        return f"t = {self.session.t:.1f} s, pose = ({x:.2f} m, {y:.2f} m, {th:.2f} rad)"
 
 
 def drive_demo(

@@ -32,16 +32,16 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from labkit.demos.display import figure_png, show_png
+from labkit.demos.display import FigureWidget, draw_scan_thinned
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
-from labkit.plotting import draw_grid, draw_robot, draw_scan
+from labkit.plotting import draw_robot
 from labkit.scan import ScanGeometry
 from labkit.world.log import RunLog
 
@@ -123,7 +123,8 @@ class MappingPlayer:
     Attributes
     ----------
     k : int
-        The latest scan shown (by :meth:`map_at` or :meth:`draw`), from 0.
+        The index of the latest scan shown (by :meth:`map_at` or :meth:`draw`), from 0 (the
+        widget shows it as scan ``k + 1``).
     calls : int
         How many times ``integrate_scan_fn`` was called, in total.
     rebuilds : int
@@ -309,40 +310,77 @@ class MappingPlayer:
     def draw(self, ax: Axes, k: int | None = None, show_beams: bool = True) -> None:
         """Draw the probability map after scan ``k``, the robot and the beams of scan ``k``.
 
+        The same as :meth:`draw_static` then :meth:`draw_state`.
+
         Parameters
         ----------
         ax : matplotlib Axes
             Where to draw.
         k : int, optional
-            The scan; default the latest one shown (:attr:`k`).
+            The scan index, from 0; default the latest one shown (:attr:`k`).
         show_beams : bool
             Draw the beams in use (every ``beam_stride``-th one) of scan ``k``.
         """
+        self.draw_static(ax)
+        self.draw_state(ax, k=k, show_beams=show_beams)
+
+    def draw_static(self, ax: Axes) -> None:
+        """Set what does not change from scan to scan: the map's limits, aspect and labels.
+
+        The x label names the parameters in use (beams, ``p_occ``, ``p_free``, the clamp).
+        """
+        x0, x1, y0, y1 = self.grid.extent()
+        p = self._params
+        xlabel = (
+            f"x [m]    ({self.geometry.n_beams} beams, p_occ {p.p_occ:.2f}, "
+            f"p_free {p.p_free:.2f}, clamp ±{max(abs(p.l_min), abs(p.l_max)):g})"
+        )
+        ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel=xlabel, ylabel="y [m]")
+
+    def draw_state(self, ax: Axes, k: int | None = None, show_beams: bool = True) -> None:
+        """Draw the probability map after scan ``k``, the robot, its beams and a title.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw, after :meth:`draw_static` (the axis limits are left as they are).
+        k : int, optional
+            The scan index, from 0; default the latest one shown (:attr:`k`). The title counts
+            scans from 1: "scan k + 1 of n_scans".
+        show_beams : bool
+            Draw the beams in use (every ``beam_stride``-th one) of scan ``k``: all their hits,
+            and about a hundred of their rays
+            (:func:`~labkit.demos.display.draw_scan_thinned`).
+        """
         k = self.k if k is None else int(k)
         prob = self.prob_at(k)
-        draw_grid(prob, self.grid, ax=ax)
+        ax.imshow(
+            prob,
+            origin="lower",
+            extent=self.grid.extent(),
+            cmap="gray_r",
+            vmin=0.0,
+            vmax=1.0,
+            interpolation="nearest",
+        )  # as draw_grid draws it, leaving draw_static's labels alone
         pose = self.log.scan_pose[k]
         if show_beams:
-            draw_scan(pose, self.log.scan_ranges[k, :: self._stride], self.geometry, ax=ax)
+            draw_scan_thinned(pose, self.log.scan_ranges[k, :: self._stride], self.geometry, ax)
         draw_robot(pose, ax=ax)
-        x0, x1, y0, y1 = self.grid.extent()
-        ax.set(xlim=(x0, x1), ylim=(y0, y1))
-        p = self._params
-        ax.set_title(
-            f"scan {k + 1}/{self.n_scans}, t = {self.log.scan_t[k]:.1f} s, "
-            f"{self.geometry.n_beams} beams; p_occ {p.p_occ:.2f}, p_free {p.p_free:.2f}, "
-            f"clamp ±{max(abs(p.l_min), abs(p.l_max)):g}",
-            fontsize=8,
-        )
+        ax.set_title(f"scan {k + 1} of {self.n_scans}, t = {self.log.scan_t[k]:.1f} s", fontsize=8)
 
 
-class MappingPlayerWidget:
+class MappingPlayerWidget(FigureWidget):
     """The widget over a :class:`MappingPlayer`: play button, sliders and a figure.
+
+    The widget counts scans from 1, as a student does: the scan slider, the play button, the
+    status line and the title all show scan ``k + 1`` of ``n_scans`` when the player is at
+    scan index ``k`` (:attr:`MappingPlayer.k`, from 0).
 
     Parameters
     ----------
     player : MappingPlayer
-        What to play.
+        What to play; the widget starts at its scan :attr:`MappingPlayer.k`.
     play_step : int
         Scans per step of the play button.
     interval : int
@@ -355,7 +393,7 @@ class MappingPlayerWidget:
     Attributes
     ----------
     scan : ipywidgets.IntSlider
-        The scan shown, ``0 .. n_scans - 1``.
+        The scan shown, counted from 1: ``1 .. n_scans``.
     play : ipywidgets.Play
         Steps ``scan`` forward (linked to it).
     p_occ, p_free, clamp : ipywidgets.FloatSlider
@@ -375,6 +413,11 @@ class MappingPlayerWidget:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`):
+    a frame draws only the map, the beams, the robot and the title.
     """
 
     def __init__(
@@ -386,14 +429,14 @@ class MappingPlayerWidget:
         dpi: int = 72,
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi)
         self.player = player
         p = player.params
         n = player.n_scans
-        self.scan = w.IntSlider(value=player.k, min=0, max=n - 1, step=1, description="scan")
+        self.scan = w.IntSlider(value=player.k + 1, min=1, max=n, step=1, description="scan")
         self.play = w.Play(
-            value=player.k, min=0, max=n - 1, step=int(play_step), interval=int(interval)
+            value=player.k + 1, min=1, max=n, step=int(play_step), interval=int(interval)
         )
         w.link((self.play, "value"), (self.scan, "value"))
         slow = {"continuous_update": False}
@@ -432,29 +475,22 @@ class MappingPlayerWidget:
             **slow,
         )
         self.show_beams = w.Checkbox(value=True, description="show beams")
-        self.status = w.Label()
-        self.output = w.Output()
         self.scan.observe(lambda _change: self.redraw(), names="value")
         self.show_beams.observe(lambda _change: self.redraw(), names="value")
         for control in (self.p_occ, self.p_free, self.clamp, self.beam_stride):
             control.observe(lambda _change: self._params_changed(), names="value")
-        self.widget = w.VBox(
-            [
-                w.HBox([self.play, self.scan, self.show_beams]),
-                w.HBox([self.p_occ, self.p_free]),
-                w.HBox([self.clamp, self.beam_stride]),
-                self.status,
-                self.output,
-            ]
+        self.layout(
+            w.HBox([self.play, self.scan, self.show_beams]),
+            w.HBox([self.p_occ, self.p_free]),
+            w.HBox([self.clamp, self.beam_stride]),
         )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self._figure.subplots_adjust(left=0.1, right=0.98, bottom=0.09, top=0.93)
-        self._ax = self._figure.add_subplot()
-        self._artists: list[Any] = []
-        self.frames = 0
-        self.last_png = b""
-        player.map_at(int(self.scan.value))  # a stub raises NotImplementedError here
+        player.map_at(self.k)  # a stub raises NotImplementedError here
         self.redraw()
+
+    @property
+    def k(self) -> int:
+        """The scan index shown, from 0: ``scan.value - 1``."""
+        return int(self.scan.value) - 1
 
     def _params_changed(self) -> None:
         try:
@@ -469,40 +505,31 @@ class MappingPlayerWidget:
             return
         self.redraw()
 
-    def render(self) -> tuple[bytes, str]:
-        """Draw the current scan on the widget's figure: ``(PNG bytes, status text)``.
+    def draw_background(self) -> None:
+        """The map's axes: limits, ticks and labels."""
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(left=0.1, right=0.98, bottom=0.09, top=0.93)
+        self.player.draw_static(ax)
 
-        The axes is kept from frame to frame; only what the previous frame drew is removed.
-        """
-        ax = self._ax
-        for artist in self._artists:
-            artist.remove()
-        before = set(ax.get_children())
-        k = int(self.scan.value)
+    def background_key(self) -> Hashable:
+        """The grid (its extent sets the limits) and the parameters (the x label names them)."""
+        return (self.player.grid, self.player.params, self.player.beam_stride)
+
+    def draw_frame(self) -> str:
+        """The map after the slider's scan, the robot and its beams; what is shown, or an error."""
+        ax = self.figure.axes[0]
+        k = self.k
         try:
-            self.player.draw(ax, k=k, show_beams=bool(self.show_beams.value))
+            self.player.draw_state(ax, k=k, show_beams=bool(self.show_beams.value))
         except Exception as exc:  # the student's integrate_scan failed: say so, keep the widget
-            failed = self.player.last_scan + 1  # 1-based, as in "scan 13 of 20"
+            failed = self.player.last_scan + 1  # counted from 1, as in "scan 13 of 20"
             status = f"error at scan {failed}: {type(exc).__name__}: {exc}"
             ax.set_title(status[:90], fontsize=8)
-        else:
-            status = (
-                f"scan {k + 1} of {self.player.n_scans}; integrate_scan calls so far: "
-                f"{self.player.calls}"
-            )
-        self._artists = [a for a in ax.get_children() if a not in before]
-        return figure_png(self._figure), status
-
-    def redraw(self) -> None:
-        """Redraw the figure in the output area (in place) and update the status line.
-
-        Without a running kernel (a script, the grader) the figure is rendered but not shown.
-        """
-        png, status = self.render()
-        self.last_png = png
-        self.frames += 1
-        self.status.value = status
-        show_png(self.output, png)
+            return status
+        return (
+            f"scan {k + 1} of {self.player.n_scans}; integrate_scan calls so far: "
+            f"{self.player.calls}"
+        )
 
 
 def mapping_player(
@@ -511,7 +538,7 @@ def mapping_player(
     integrate_scan_fn: IntegrateScanFn,
     params: MappingParams = DEFAULT_PARAMS,
     beam_stride: int = 1,
-    start: int = 0,
+    start: int = 1,
     play_step: int = 5,
 ) -> ipywidgets.VBox:
     """A widget that replays a run and redraws the map, the robot and its beams as it goes.
@@ -530,7 +557,7 @@ def mapping_player(
     beam_stride : int
         The beam stride at first.
     start : int
-        The scan shown at first.
+        The scan shown at first, counted from 1 as on the widget's slider: ``1 .. n_scans``.
     play_step : int
         Scans per step of the play button.
 
@@ -547,11 +574,14 @@ def mapping_player(
         to get one line instead).
     """
     player = MappingPlayer(log, grid, integrate_scan_fn, params=params, beam_stride=beam_stride)
-    if not 0 <= int(start) < player.n_scans:
+    if isinstance(start, bool) or not isinstance(start, numbers.Integral):
+        raise ValueError(f"mapping_player: start must be an integer scan number, found {start!r}")
+    if not 1 <= int(start) <= player.n_scans:
         raise ValueError(
-            f"mapping_player: start must be in 0 .. {player.n_scans - 1}, found {start!r}"
+            f"mapping_player: start must be a scan number in 1 .. {player.n_scans} (counted "
+            f"from 1, as on the slider), found {start!r}"
         )
-    player.k = int(start)
+    player.k = int(start) - 1
     demo = MappingPlayerWidget(player, play_step=play_step)
     box: Any = demo.widget
     box.demo = demo

@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.demos.display import figure_png, show_frame
+from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
     import ipywidgets
@@ -198,8 +198,53 @@ class MotionClouds:
         self._cache = (key, out)
         return out
 
+    def view_limits(
+        self,
+        clouds: Sequence[FloatArray] | None,
+        keep: tuple[float, float, float, float] | None = None,
+    ) -> tuple[float, float, float, float]:
+        """A square view ``(x0, x1, y0, y1)``, m, around the start pose and ``clouds``.
+
+        The centre and the half-width are multiples of half a power of ten, the half-width at
+        least 0.5 m. A view ``keep`` (the previous frame's) is kept while every point is inside
+        it and the points span at least 40 % of it, so that moving a slider a little keeps the
+        view (and a redraw keeps its background).
+
+        Examples
+        --------
+        >>> def still(poses, v, omega, dt, alphas, rng):
+        ...     return poses
+        >>> clouds = MotionClouds(still, n=2)
+        >>> clouds.view_limits(None)
+        (-0.5, 0.5, -0.5, 0.5)
+        >>> clouds.view_limits([np.array([[1.9, 0.1, 0.0], [2.0, 0.2, 0.0]])])
+        (-0.5, 2.5, -1.5, 1.5)
+        >>> clouds.view_limits([np.array([[1.7, 0.1, 0.0]])], keep=(-0.5, 2.5, -1.5, 1.5))
+        (-0.5, 2.5, -1.5, 1.5)
+        >>> clouds.view_limits([np.array([[0.3, 0.1, 0.0]])], keep=(-0.5, 2.5, -1.5, 1.5))
+        (-0.35, 0.65, -0.45, 0.55)
+        """
+        points = [self.start[None, :2], *(c[:, :2] for c in clouds or [])]
+        xy = np.concatenate(points)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        need = max(0.55 * float(np.max(hi - lo)), 0.5)  # half the widest side and a margin
+        if keep is not None:
+            x0, x1, y0, y1 = keep
+            inside = x0 <= lo[0] and hi[0] <= x1 and y0 <= lo[1] and hi[1] <= y1
+            if inside and need >= 0.4 * (x1 - x0) / 2:
+                return keep
+        step = 10.0 ** math.floor(math.log10(need)) / 2
+        centre = np.round((lo + hi) / 2 / step) * step
+        need = max(need, 1.05 * float(np.max(np.maximum(hi - centre, centre - lo))))
+        half = math.ceil(need / step - 1e-9) * step
+        cx, cy = (float(c) for c in centre)
+        x0, x1, y0, y1 = (round(v, 9) + 0.0 for v in (cx - half, cx + half, cy - half, cy + half))
+        return (x0, x1, y0, y1)
+
     def draw(self, ax: Axes, show_headings: int = 60) -> None:
         """Draw the start pose and each step's cloud (position dots, a few heading ticks).
+
+        The same as :meth:`draw_static` then :meth:`draw_state`.
 
         Parameters
         ----------
@@ -208,25 +253,65 @@ class MotionClouds:
         show_headings : int
             Draw the heading of this many particles of the last cloud as short lines.
         """
+        self.draw_static(ax)
+        self.draw_state(ax, show_headings=show_headings)
+
+    def draw_static(self, ax: Axes) -> None:
+        """Set what every frame shares: equal aspect (a square box) and the axis labels."""
+        ax.set_aspect("equal", adjustable="box")
+        ax.set(xlabel="x [m]", ylabel="y [m]")
+
+    def draw_state(
+        self,
+        ax: Axes,
+        show_headings: int = 60,
+        keep: tuple[float, float, float, float] | None = None,
+    ) -> tuple[float, float, float, float]:
+        """Draw the start pose, each step's cloud and a title, in a square view of them.
+
+        When ``fn`` is not implemented yet the axes say so in a box, and nothing else is drawn.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw, after :meth:`draw_static`; its limits are set to :meth:`view_limits`.
+        show_headings : int
+            Draw the heading of this many particles of the last cloud as short lines.
+        keep : (x0, x1, y0, y1), optional
+            A view to keep if the clouds still fit it (see :meth:`view_limits`).
+
+        Returns
+        -------
+        (x0, x1, y0, y1)
+            The view drawn, m.
+        """
         import matplotlib as mpl
 
         from labkit.plotting import draw_robot
 
         clouds = self.clouds()
-        draw_robot(self.start, ax=ax, radius=0.05, color="0.6")
+        view = self.view_limits(clouds, keep=keep)
+        ax.set(xlim=view[:2], ylim=view[2:])
         if clouds is None:
             name = getattr(self.fn, "__name__", "fn")
+            ax.text(
+                0.5, 0.5, f"{name}\nis not implemented yet:\nfill in its cell above,\n"
+                "then run this cell again", transform=ax.transAxes, ha="center", va="center",
+                fontsize=11, color="0.25", linespacing=1.5,
+                bbox={"boxstyle": "round,pad=0.8", "facecolor": "#fff8e1", "edgecolor": "0.6"},
+            )  # fmt: skip
             ax.set_title(f"{name} is not implemented yet", fontsize=9)
-            return
+            return view
+        draw_robot(self.start, ax=ax, radius=0.05, color="0.6")
         colors = mpl.colormaps["viridis"](np.linspace(0.15, 0.85, len(clouds)))
         for color, cloud in zip(colors, clouds, strict=True):
             ax.plot(cloud[:, 0], cloud[:, 1], ".", ms=1.5, alpha=0.5, color=color)
         last = clouds[-1][:show_headings]
         ticks = 0.04 * np.stack([np.cos(last[:, 2]), np.sin(last[:, 2])], axis=1)
-        segs = np.stack([last[:, :2], last[:, :2] + ticks], axis=1)
-        ax.add_collection(mpl.collections.LineCollection(segs, colors="k", linewidths=0.6))
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set(xlabel="x [m]", ylabel="y [m]")
+        segs: Any = np.stack([last[:, :2], last[:, :2] + ticks], axis=1)
+        ax.add_collection(
+            mpl.collections.LineCollection(segs, colors="k", linewidths=0.6), autolim=False
+        )
         labels = KINDS[self.kind]["labels"]
         cmd = ", ".join(
             f"{lab.split()[0]} = {c:g}" for lab, c in zip(labels, self.command, strict=True)
@@ -234,9 +319,10 @@ class MotionClouds:
         ax.set_title(
             f"{self.kind} model, {self.n} particles, {self.steps} step(s): {cmd}", fontsize=9
         )
+        return view
 
 
-class MotionCloudsWidget:
+class MotionCloudsWidget(FigureWidget):
     """The widget over a :class:`MotionClouds`: alpha and command sliders and a figure.
 
     Parameters
@@ -264,15 +350,21 @@ class MotionCloudsWidget:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`),
+    drawn again only when the snapped view (:meth:`MotionClouds.view_limits`) changes.
     """
 
     def __init__(
         self, clouds: MotionClouds, figsize: tuple[float, float] = (6.0, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi, status=False)
         self.clouds = clouds
+        self._view: tuple[float, float, float, float] | None = None
         style = {"description_width": "70px"}
         self.alpha_sliders = [
             w.FloatSlider(
@@ -314,23 +406,13 @@ class MotionCloudsWidget:
             value=clouds.steps, min=1, max=max(10, clouds.steps), description="steps",
             continuous_update=False, style=style,
         )  # fmt: skip
-        self.output = w.Output()
         for s in [*self.alpha_sliders, *self.command_sliders, self.n, self.steps]:
             s.observe(lambda _change: self.update(), names="value")
-        self.widget = w.VBox(
-            [
-                w.HBox(
-                    [
-                        w.VBox(self.alpha_sliders),
-                        w.VBox([*self.command_sliders, self.n, self.steps]),
-                    ]
-                ),
-                self.output,
-            ]
+        self.layout(
+            w.HBox(
+                [w.VBox(self.alpha_sliders), w.VBox([*self.command_sliders, self.n, self.steps])]
+            )
         )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self.frames = 0
-        self.last_png = b""
         self.redraw()
 
     def update(self) -> None:
@@ -341,20 +423,15 @@ class MotionCloudsWidget:
         c.n, c.steps = int(self.n.value), int(self.steps.value)
         self.redraw()
 
-    def render(self) -> bytes:
-        """Draw the clouds on the widget's figure and return it as PNG bytes."""
-        fig = self._figure
-        fig.clear()
-        ax = fig.add_subplot()
-        self.clouds.draw(ax)
-        fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.92)
-        return figure_png(fig)
+    def draw_background(self) -> None:
+        """One axes with equal aspect and the axis labels."""
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.92)
+        self.clouds.draw_static(ax)
 
-    def redraw(self) -> None:
-        """Redraw the figure in the output area."""
-        png = show_frame(self.output, self.render)  # attempt()'s "not implemented" line too
-        self.last_png = png
-        self.frames += 1
+    def draw_frame(self) -> None:
+        """The start pose and the clouds (or the "not implemented yet" box); no status line."""
+        self._view = self.clouds.draw_state(self.figure.axes[0], keep=self._view)
 
 
 def motion_clouds(

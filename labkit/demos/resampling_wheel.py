@@ -24,13 +24,13 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from labkit.demos.display import figure_png, show_frame
+from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
     import ipywidgets
@@ -133,8 +133,26 @@ class ResamplingWheel:
             return np.zeros(self.n, dtype=np.int64)
         return np.bincount(self.indices, minlength=self.n).astype(np.int64)
 
+    def colors(self) -> NDArray[np.float64]:
+        """The colour of each particle's slice and bar, RGBA, shape (N, 4)."""
+        import matplotlib as mpl
+
+        return np.asarray(mpl.colormaps["tab20"](np.arange(self.n) % 20), dtype=np.float64)
+
+    def count_limit(self) -> float:
+        """The top of the counts axis: room for ``N w``, the spin's largest count and the
+        legend above them.
+
+        The same for every draw of a spin, and for most spins: a count above
+        ``ceil(N max(w)) + 2`` is needed to raise it.
+        """
+        top = max(int(self.counts().max()), int(np.ceil(self.n * self.weights.max())) + 2)
+        return 1.35 * top + 0.5
+
     def draw(self, ax_wheel: Axes, ax_counts: Axes, shown: int | None = None) -> None:
         """Draw the wheel with the first ``shown`` draws marked, and the counts of the spin.
+
+        The same as :meth:`draw_static` then :meth:`draw_state`.
 
         Parameters
         ----------
@@ -143,23 +161,53 @@ class ResamplingWheel:
         shown : int, optional
             How many of the spin's draws to mark (default all); the last one gets the pointer.
         """
-        import matplotlib as mpl
-        from matplotlib.patches import Wedge
+        self.draw_static(ax_wheel, ax_counts)
+        self.draw_state(ax_wheel, ax_counts, shown=shown)
+
+    def draw_static(self, ax_wheel: Axes, ax_counts: Axes) -> None:
+        """Draw what stays for the whole wheel: the axes, the particle ticks, the legend."""
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
+        ax_wheel.set(xlim=(-1.1, 1.1), ylim=(-1.1, 1.1), aspect="equal")
+        ax_wheel.set_axis_off()
+        n = self.n
+        ax_counts.set(xlabel="particle", ylabel="copies", xlim=(-0.6, n - 0.4))
+        if n <= 30:
+            ax_counts.set_xticks(np.arange(n))
+        drawn = Patch(facecolor=self.colors()[0], label="drawn so far")
+        marks = Line2D([], [], ls="", marker="_", color="k", ms=12, mew=2, label="N w (expected)")
+        ax_counts.legend(handles=[drawn, marks], fontsize=7, loc="upper right")
+
+    def draw_state(self, ax_wheel: Axes, ax_counts: Axes, shown: int | None = None) -> None:
+        """Draw the slices (drawn ones bright), the pointer, the counts against ``N w``, titles.
+
+        Parameters
+        ----------
+        ax_wheel, ax_counts : matplotlib Axes
+            Where the wheel and the count bars go, after :meth:`draw_static`.
+        shown : int, optional
+            How many of the spin's draws to mark (default all); the last one gets the pointer.
+        """
+        from matplotlib.collections import PatchCollection
+        from matplotlib.patches import Rectangle, Wedge
 
         n = self.n
         edges = 360.0 * np.concatenate([[0.0], np.cumsum(self.weights)])
-        colors = mpl.colormaps["tab20"](np.arange(n) % 20)
+        colors = self.colors()
         drawn = np.zeros(n, dtype=np.int64)
         k = 0 if self.indices is None else (n if shown is None else int(np.clip(shown, 0, n)))
         if self.indices is not None and k:
             drawn = np.bincount(self.indices[:k], minlength=n)
-        for i in range(n):
-            if edges[i + 1] <= edges[i]:
-                continue
-            ax_wheel.add_patch(
-                Wedge((0, 0), 1.0, edges[i], edges[i + 1], facecolor=colors[i], edgecolor="w",
-                      lw=0.5, alpha=1.0 if drawn[i] else 0.45)
-            )  # fmt: skip
+        some = edges[1:] > edges[:-1]
+        faces = colors.copy()
+        faces[:, 3] = np.where(drawn > 0, 1.0, 0.45)
+        wedges = [Wedge((0, 0), 1.0, edges[i], edges[i + 1]) for i in np.flatnonzero(some)]
+        ax_wheel.add_collection(
+            PatchCollection(wedges, facecolors=faces[some], edgecolors="w", linewidths=0.5),
+            autolim=False,
+        )
+        ax_wheel.set_title("")
         if self.indices is not None and k:
             last = self.indices[k - 1]
             mid = np.radians(0.5 * (edges[last] + edges[last + 1]))
@@ -168,23 +216,20 @@ class ResamplingWheel:
                 arrowprops={"arrowstyle": "-|>", "color": "k", "lw": 2},
             )  # fmt: skip
             ax_wheel.set_title(f"draw {k} of {n}: particle {last}", fontsize=9)
-        ax_wheel.set(xlim=(-1.1, 1.1), ylim=(-1.1, 1.1), aspect="equal")
-        ax_wheel.set_axis_off()
-
+        ax_counts.set_ylim(0.0, self.count_limit())
         x = np.arange(n)
         expected = n * self.weights
-        ax_counts.bar(x, drawn, color=colors, width=0.8, label="drawn so far")
+        bars = [Rectangle((i - 0.4, 0.0), 0.8, float(c)) for i, c in enumerate(drawn) if c]
+        ax_counts.add_collection(
+            PatchCollection(bars, facecolors=colors[drawn > 0], linewidths=0), autolim=False
+        )  # as ax.bar draws them, without its per-bar update of the data limits
         ax_counts.plot(x, expected, "k_", ms=12, mew=2, label="N w (expected)")
         ax_counts.vlines(x, np.floor(expected), np.ceil(expected), colors="k", lw=0.8)
-        ax_counts.set(xlabel="particle", ylabel="copies")
-        if n <= 30:
-            ax_counts.set_xticks(x)
         name = getattr(self.resampler, "__name__", "resampler")
         ax_counts.set_title(f"{name}, spin {self.spins}", fontsize=9)
-        ax_counts.legend(fontsize=7, loc="upper right")
 
 
-class ResamplingWheelWidget:
+class ResamplingWheelWidget(FigureWidget):
     """The widget over a :class:`ResamplingWheel`: play through the draws, spin again.
 
     Parameters
@@ -216,6 +261,12 @@ class ResamplingWheelWidget:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The axes, the particle ticks and the legend are the background
+    (:class:`~labkit.demos.display.FigureWidget`), drawn again when a spin changes the height
+    of the counts axis; a frame draws the slices, the pointer, the bars and ``N w``.
     """
 
     def __init__(
@@ -226,8 +277,8 @@ class ResamplingWheelWidget:
         dpi: int = 80,
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi, status=False)
         self.wheel = wheel
         default = getattr(wheel.resampler, "__name__", "resampler")
         self.resamplers = dict(resamplers) if resamplers else {default: wheel.resampler}
@@ -240,16 +291,10 @@ class ResamplingWheelWidget:
         if wheel.resampler in self.resamplers.values():
             names = [k for k, f in self.resamplers.items() if f is wheel.resampler]
             self.choice.value = names[0]
-        self.output = w.Output()
         self.draw_slider.observe(lambda _c: self.redraw(), names="value")
         self.spin_again.on_click(lambda _b: self._spin())
         self.choice.observe(lambda _c: self._choose(), names="value")
-        self.widget = w.VBox(
-            [w.HBox([self.play, self.draw_slider, self.spin_again, self.choice]), self.output]
-        )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self.frames = 0
-        self.last_png = b""
+        self.layout(w.HBox([self.play, self.draw_slider, self.spin_again, self.choice]))
         self._spin()
 
     def _choose(self) -> None:
@@ -260,26 +305,23 @@ class ResamplingWheelWidget:
         self.wheel.spin()
         self.redraw()
 
-    def render(self) -> bytes:
-        """Draw the wheel and counts on the widget's figure; PNG bytes."""
-        fig = self._figure
-        fig.clear()
-        ax_wheel, ax_counts = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
-        self.wheel.draw(ax_wheel, ax_counts, shown=int(self.draw_slider.value))
-        fig.subplots_adjust(left=0.02, right=0.98, bottom=0.13, top=0.9, wspace=0.15)
-        return figure_png(fig)
+    def draw_background(self) -> None:
+        """The wheel's axes and the counts axes with the expectation and the legend."""
+        ax_wheel, ax_counts = self.figure.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
+        self.figure.subplots_adjust(left=0.02, right=0.98, bottom=0.13, top=0.9, wspace=0.15)
+        self.wheel.draw_static(ax_wheel, ax_counts)
 
-    def _frame(self) -> bytes:
-        if self.wheel.indices is None:  # the stub: one line above the (empty) wheel
+    def background_key(self) -> Hashable:
+        """The weights (the expectation drawn) and the height of the counts axis."""
+        return (self.wheel.weights.tobytes(), self.wheel.count_limit())
+
+    def draw_frame(self) -> None:
+        """The slices, the pointer and the bars; the stub's line above the (empty) wheel."""
+        if self.wheel.indices is None:
             name = getattr(self.wheel.resampler, "__name__", "resampler")
             print(NOT_IMPLEMENTED.format(name=name))
-        return self.render()
-
-    def redraw(self) -> None:
-        """Redraw the figure in the output area."""
-        png = show_frame(self.output, self._frame)
-        self.last_png = png
-        self.frames += 1
+        ax_wheel, ax_counts = self.figure.axes
+        self.wheel.draw_state(ax_wheel, ax_counts, shown=int(self.draw_slider.value))
 
 
 def resampling_wheel_demo(

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from labkit.angles import normalize_angle
-from labkit.demos.display import figure_png, show_frame
+from labkit.demos.display import FigureWidget
 from labkit.filtering import FilterParams
 from labkit.world.log import RunLog
 
@@ -252,6 +252,8 @@ class Tracker:
     def draw(self, ax: Axes, k: int | None = None) -> None:
         """Draw the world, the IPS readings, true and estimated paths up to step ``k``.
 
+        The same as :meth:`draw_static` then :meth:`draw_state`.
+
         Parameters
         ----------
         ax : matplotlib Axes
@@ -259,14 +261,51 @@ class Tracker:
         k : int, optional
             The step to show (default the last); its particles and the true robot are drawn.
         """
-        from labkit.plotting import draw_robot, draw_trajectory, draw_world
+        self.draw_static(ax)
+        self.draw_state(ax, k=k)
 
-        result = self.run()
+    def draw_static(self, ax: Axes) -> None:
+        """Draw what the run fixes: its world (walls, obstacles, boxes at the start), a legend.
+
+        Without a world named in the run, the limits are the filter's :attr:`bounds`.
+        """
+        from matplotlib.lines import Line2D
+
+        from labkit.plotting import draw_world
+
         world = self.log.metadata.get("world")
         if world:
             from labkit.world.worlds import load_world
 
             draw_world(load_world(world), ax=ax, show_start=False)
+            ax.set_title("")  # draw_state's titles say what is shown
+        else:
+            x0, y0, x1, y1 = self.bounds
+            ax.set(xlim=(x0, x1), ylim=(y0, y1), aspect="equal", xlabel="x [m]", ylabel="y [m]")
+        handles = [
+            Line2D([], [], color="tab:blue", lw=1.5, label="true"),
+            Line2D([], [], color="tab:green", lw=1.5, label="estimate"),
+            Line2D([], [], ls="", marker=".", color="tab:purple", label="IPS"),
+            Line2D([], [], ls="", marker=".", color="tab:red", label="particles"),
+        ]
+        ax.legend(
+            handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, fontsize=7,
+            frameon=False,
+        )  # fmt: skip
+
+    def draw_state(self, ax: Axes, k: int | None = None) -> None:
+        """Draw the IPS readings, the true and estimated paths up to step ``k``, the particles.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes
+            Where to draw, after :meth:`draw_static` (the axis limits are left as they are).
+        k : int, optional
+            The step to show (default the last); its particles and the true robot are drawn.
+        """
+        from labkit.plotting import draw_robot, draw_trajectory
+
+        result = self.run()
         K = len(self.log.ips_t)
         k = K - 1 if k is None else int(np.clip(k, 0, K - 1))
         t_k = float(self.log.ips_t[k])
@@ -275,6 +314,8 @@ class Tracker:
         draw_trajectory(self.log.true_pose[upto], ax=ax, color="tab:blue", lw=1.5, label="true")
         if result is None:
             ax.set_title("the filter functions are not all implemented yet", fontsize=9)
+            ax.set_title("", loc="left")
+            ax.set_title("", loc="right")
             return
         p = result.particles[k]
         ax.plot(p[:, 0], p[:, 1], ".", ms=1.5, color="tab:red", alpha=0.5)
@@ -290,15 +331,15 @@ class Tracker:
             lw=2,
         )
         pos_rmse, yaw_rmse = result.rmse()
+        ax.set_title(f"t = {t_k:.1f} s", loc="left", fontsize=9)
         ax.set_title(
-            f"t = {t_k:.1f} s, {self._n} particles: RMSE after 3 s {pos_rmse:.3f} m, "
-            f"{yaw_rmse:.3f} rad",
+            f"{self._n} particles: RMSE after 3 s {pos_rmse:.3f} m, {yaw_rmse:.3f} rad",
+            loc="right",
             fontsize=9,
         )
-        ax.legend(loc="upper right", fontsize=7)
 
 
-class TrackerWidget:
+class TrackerWidget(FigureWidget):
     """The widget over a :class:`Tracker`: particle count, noise and time sliders, a figure.
 
     Parameters
@@ -328,14 +369,20 @@ class TrackerWidget:
         How many times the figure was drawn.
     last_png : bytes
         The latest figure as PNG.
+
+    Notes
+    -----
+    The world and the legend are the background (:class:`~labkit.demos.display.FigureWidget`):
+    a frame draws the readings, the paths, the particles and the robot. Moving the time slider
+    only draws; the other sliders run the filter again first.
     """
 
     def __init__(
         self, tracker: Tracker, figsize: tuple[float, float] = (6.0, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
-        from matplotlib.figure import Figure
 
+        super().__init__(figsize, dpi)
         self.tracker = tracker
         p = tracker.params
         opts = {"continuous_update": False, "style": {"description_width": "80px"}}
@@ -355,22 +402,13 @@ class TrackerWidget:
         self.time = w.IntSlider(value=K - 1, min=0, max=K - 1, description="reading", **opts)
         self.play = w.Play(value=K - 1, min=0, max=K - 1, step=1, interval=200)
         w.jslink((self.play, "value"), (self.time, "value"))
-        self.status = w.Label()
-        self.output = w.Output()
         for s in (self.n, self.sigma_xy, self.sigma_yaw, self.alpha):
             s.observe(lambda _c: self.update(), names="value")
         self.time.observe(lambda _c: self.redraw(), names="value")
-        self.widget = w.VBox(
-            [
-                w.HBox([w.VBox([self.n, self.alpha]), w.VBox([self.sigma_xy, self.sigma_yaw])]),
-                w.HBox([self.play, self.time]),
-                self.status,
-                self.output,
-            ]
+        self.layout(
+            w.HBox([w.VBox([self.n, self.alpha]), w.VBox([self.sigma_xy, self.sigma_yaw])]),
+            w.HBox([self.play, self.time]),
         )
-        self._figure = Figure(figsize=figsize, dpi=dpi)
-        self.frames = 0
-        self.last_png = b""
         self.redraw()
 
     def update(self) -> None:
@@ -389,27 +427,26 @@ class TrackerWidget:
         self.tracker.n_particles = int(self.n.value)
         self.redraw()
 
-    def render(self) -> bytes:
-        """Draw the tracker at the time slider's step; PNG bytes."""
-        fig = self._figure
-        fig.clear()
-        ax = fig.add_subplot()
-        self.tracker.draw(ax, k=int(self.time.value))
-        fig.subplots_adjust(left=0.1, right=0.98, bottom=0.08, top=0.93)
-        return figure_png(fig)
+    def draw_background(self) -> None:
+        """The run's world and the legend, on one axes."""
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(left=0.1, right=0.98, bottom=0.14, top=0.93)
+        self.tracker.draw_static(ax)
 
-    def redraw(self) -> None:
-        """Redraw the figure in the output area (running the filter first if needed)."""
-        png = show_frame(self.output, self.render)  # "... is not implemented yet" too
-        self.last_png = png
-        self.frames += 1
-        result = self.tracker.run()
-        if result is not None:
-            pos, yaw = result.rmse()
-            ms = 1e3 * float(np.median(result.step_seconds))
-            self.status.value = (
-                f"RMSE after 3 s: {pos:.3f} m, {yaw:.3f} rad; median step {ms:.2f} ms"
-            )
+    def background_key(self) -> Hashable:
+        """The run (its world is the background)."""
+        return id(self.tracker.log)
+
+    def draw_frame(self) -> str | None:
+        """The tracker at the time slider's step (running the filter first if needed); RMSE and
+        the median time per step as the status line."""
+        self.tracker.draw_state(self.figure.axes[0], k=int(self.time.value))
+        result = self.tracker.run()  # cached: the result just drawn
+        if result is None:
+            return None
+        pos, yaw = result.rmse()
+        ms = 1e3 * float(np.median(result.step_seconds))
+        return f"RMSE after 3 s: {pos:.3f} m, {yaw:.3f} rad; median step {ms:.2f} ms"
 
 
 def tracking_demo(
