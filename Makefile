@@ -20,7 +20,7 @@ help:
 	@echo "make test    set up .venv and run the whole test suite (code, doctests, notebooks, lint)"
 	@echo "make bench   run the benchmarks, write benchmarks/results.json"
 	@echo "make logs    regenerate every recorded run in labkit/data/logs/"
-	@echo "make lint    ruff check and format check"
+	@echo "make lint    ruff check, format check and mypy (labkit, autograder)"
 	@echo "make lecture solved notebooks (reference filled in) in JupyterLab, for lecture"
 	@echo "make solve   write solved notebooks (reference solutions filled in) to build/solved/"
 	@echo "make grade   grade the example class (data/example_class) into build/grades/"
@@ -57,6 +57,7 @@ test-fast: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 format: $(STAMP)
 	$(VENV)/bin/ruff format .
