@@ -9,6 +9,11 @@ parsed. (The first version carried the arrays as an uncompressed ``.npz`` read w
 ``np.load(allow_pickle=False)``: just as safe, but its zip and ``.npy`` header parsing cost
 0.3 ms a frame, most of a call's cost across the boundary.)
 
+Why one file of about 640 lines: it is the frame format's single definition, and it is copied
+alone into the sandbox and imported there as a flat module by the worker (no package, no other
+grader code beside it); the encoder, the decoder and both halves of the framing must stay
+together so that the two sides can never disagree.
+
 This module is self-contained on purpose (standard library, numpy and, lazily, labkit's value
 types): the jail copies it next to its worker script, where neither :mod:`autograder` nor
 :mod:`solutions` exist. Both ends of a pipe use it: the worker reads and writes frames blocking
