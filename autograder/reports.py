@@ -210,7 +210,8 @@ def summary(
                 passed += 1
             else:
                 failed += 1
-                kinds[t.get("kind") or "failed"] = kinds.get(t.get("kind") or "failed", 0) + 1
+                kind = str(t.get("kind") or "failed")  # a jail Kind is a str: its value
+                kinds[kind] = kinds.get(kind, 0) + 1
     jails = [nb.get("jail") or {} for r in records for nb in r["notebooks"].values()]
     return {
         "students": len(records) + len(not_graded) + pending,
@@ -234,13 +235,28 @@ def summary(
     }
 
 
+def _plain(value: object) -> str:
+    """A summary value as words: lists joined (``none`` when empty), dicts as ``key n``.
+
+    Examples
+    --------
+    >>> _plain([]), _plain(["a", "b"]), _plain({"crash": 3, "timeout": 1}), _plain(2.5)
+    ('none', 'a, b', 'crash 3, timeout 1', '2.5')
+    """
+    if isinstance(value, list | tuple):
+        return ", ".join(map(str, value)) or "none"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {v}" for k, v in value.items()) or "none"
+    return str(value)
+
+
 def summary_markdown(s: dict[str, Any]) -> str:
     """The run summary as Markdown (every value escaped)."""
     lines = ["# Grading run", ""]
     for k, v in s.items():
         if k in ("renamed_ids", "identical_submissions"):
             continue
-        lines.append(f"- {k.replace('_', ' ')}: {markdown_text(v)}")
+        lines.append(f"- {k.replace('_', ' ')}: {markdown_text(_plain(v))}")
     if s.get("renamed_ids"):
         lines += [
             "",
