@@ -62,7 +62,8 @@ def _row(indent: int, label: str, points: float, top: float) -> str:
 
 def format_result(result: GradeResult, source: str | None = None) -> str:
     """The readable table that :func:`main` prints (through
-    :func:`~autograder.reports.terminal_text`: student text may hold escape codes)."""
+    :func:`~autograder.reports.terminal_text`: student text may hold escape codes).
+    """
     title = f"{result.notebook}" + (f"  ({source})" if source else "")
     lines = [title, "=" * len(title)]
     by_exercise = result.by_exercise()

@@ -240,7 +240,6 @@ def _code_lines_without_docstrings(source: str, tree: ast.AST) -> list[str]:
 
 def _public_text(repo: Path) -> str:
     """All text of what the kit ships (its allow-list), whitespace-collapsed (distinctiveness)."""
-
     parts = []
     for top in PUBLIC_SOURCES:
         base = repo / top
@@ -308,7 +307,6 @@ def _gather_secrets(repo: Path) -> _Secrets:
 
 def _public_windows(repo: Path) -> set[tuple[str, str, str]]:
     """Every run of three significant code lines in the kit's public Python sources."""
-
     windows: set[tuple[str, str, str]] = set()
     for top in PUBLIC_SOURCES:
         base = repo / top

@@ -31,7 +31,8 @@ MOVABLE_COLOR = "tab:orange"
 
 def _segments(seg: np.ndarray) -> Any:
     """Line segments, shape (K, 2, 2), as ``LineCollection`` takes them (its stubs want a
-    sequence; an array of segments is one)."""
+    sequence; an array of segments is one).
+    """
     return seg
 
 

@@ -112,7 +112,8 @@ def _common_turns(angle: FloatArray) -> float | None:
 
 def _wrap_float(a: float) -> float:
     """:func:`_wrap` of one Python float, with :mod:`math` (numpy costs ~1 us per operation on
-    a scalar; this is called twice per motion step)."""
+    a scalar; this is called twice per motion step).
+    """
     if not math.isfinite(a):  # two finite headings beyond 1e307 rad whose difference overflows
         raise ValueError(
             "sample_motion_odometry: odom_prev and odom_now headings must be ordinary angles, "
@@ -129,7 +130,8 @@ def _wrap_float(a: float) -> float:
 def _poses(poses: ArrayLike, fn: str, name: str = "poses") -> FloatArray:
     """Validated float64 poses of shape (3,) or (N, 3), N >= 1, all finite.
 
-    Not a copy when ``poses`` is already a float64 array: the callers never modify it."""
+    Not a copy when ``poses`` is already a float64 array: the callers never modify it.
+    """
     try:
         p = np.asarray(poses, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -194,7 +196,8 @@ def _arc(
     p: FloatArray, v: ArrayLike, omega: ArrayLike, dt: float, extra_turn: ArrayLike = 0.0
 ) -> FloatArray:
     """Exact arc motion of validated poses ``p`` (..., 3) with broadcastable ``v``, ``omega``;
-    ``extra_turn`` (rad) is added to the final heading."""
+    ``extra_turn`` (rad) is added to the final heading.
+    """
     x, y, theta = p[..., 0], p[..., 1], p[..., 2]
     turn = omega * dt
     straight = np.abs(omega) < OMEGA_EPS

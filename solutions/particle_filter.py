@@ -747,7 +747,8 @@ def _sensor_reset(
     """Replace a fraction ``f = 1 - exp(-(d2 - RESET_CHI2) / 2)`` of the particles, chosen at
     random after resampling to equal weights, by poses drawn from the reading's own
     distribution ``N(z, diag(sigma_xy^2, sigma_xy^2, sigma_yaw^2))``. Returns the new
-    particles, weights and ``f``."""
+    particles, weights and ``f``.
+    """
     frac = 1.0 - math.exp(-0.5 * (d2 - RESET_CHI2))
     n = particles.shape[0]
     m = int(rng.binomial(n, frac))
@@ -837,7 +838,8 @@ def odometry_at(log: RunLog, t: ArrayLike) -> FloatArray:
 
 def _log_bounds(log: RunLog) -> tuple[float, float, float, float]:
     """The world's box for a simulated log (``source = "sim:<world>"``), else the IPS readings'
-    box with a 2 m margin."""
+    box with a 2 m margin.
+    """
     if log.source.startswith("sim:"):
         try:
             return load_world(log.source[4:]).bounds

@@ -336,7 +336,8 @@ def test_bresenham_unit_steps(student: Any) -> None:
 @pytest.mark.points(1)
 def test_bresenham_near_ideal_line(student: Any) -> None:
     """Each cell lies within half a cell of the ideal line, measured along the minor axis,
-    and between the two ends along the major axis."""
+    and between the two ends along the major axis.
+    """
     for x0, y0, x1, y1 in LINES:
         cells = _line(student, x0, y0, x1, y1)
         call = f"bresenham({x0}, {y0}, {x1}, {y1})"
@@ -381,7 +382,8 @@ def test_bresenham_reverse_same_cells(student: Any) -> None:
 @pytest.mark.points(1)
 def test_bresenham_matches_ref(student: Any, ref: Any) -> None:
     """Exactly the reference's cells in the same order, in every octant, ties included: where
-    the ideal line passes half-way between two cells, the contract rounds half up."""
+    the ideal line passes half-way between two cells, the contract rounds half up.
+    """
     for x0, y0, x1, y1 in LINES:
         got = _line(student, x0, y0, x1, y1)
         want = ref.bresenham(x0, y0, x1, y1)
@@ -404,7 +406,8 @@ def test_bresenham_matches_ref(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_bresenham_degenerate_and_type(student: Any, ref: Any) -> None:
     """A single cell, horizontal, vertical and diagonal lines; integer (n, 2) arrays out, also
-    for numpy integer inputs (what world_to_cell returns)."""
+    for numpy integer inputs (what world_to_cell returns).
+    """
     cases = [
         (3, -2, 3, -2),
         (0, 0, 0, 0),
@@ -451,7 +454,8 @@ def _crossings(p0: np.ndarray, p1: np.ndarray, origin: np.ndarray, res: float) -
 
 def _random_segments(seed: int, n: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
     """Segments (start, end, origin, resolution) with no near-corner pass and no end point
-    near a border, in every direction and around the origin."""
+    near a border, in every direction and around the origin.
+    """
     rng = np.random.default_rng(seed)
     out: list[tuple[np.ndarray, np.ndarray, np.ndarray, float]] = []
     while len(out) < n:

@@ -382,7 +382,8 @@ def _valid(rng: np.random.Generator, geometry: ScanGeometry, n: int) -> np.ndarr
 
 def _ends_stable(case: Case) -> bool:
     """No traced end point within 1e-6 cells of a border: any correct way of computing it
-    (other rounding of the angle or of the division) finds the same cell."""
+    (other rounding of the angle or of the division) finds the same cell.
+    """
     g, geo, r = case.grid, case.geometry, case.ranges
     with np.errstate(invalid="ignore"):
         traced = r >= geo.range_min
@@ -510,7 +511,8 @@ def _compare_maps(got: np.ndarray, want: np.ndarray, what: str, params: MappingP
 @pytest.mark.points(1)
 def test_scan_valid_readings(student: Any, ref: Any) -> None:
     """Valid readings only, from inside the grid: free cells along each beam, a hit at its end,
-    added to the current map (non-square grids, any origin, either sweep direction)."""
+    added to the current map (non-square grids, any origin, either sweep direction).
+    """
     rng = np.random.default_rng(544_701)
     for _ in range(8):
         _check_map(student, ref, _interior_case(rng, ref, "valid"))
@@ -535,7 +537,8 @@ def test_scan_invalid_readings(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_scan_no_return(student: Any, ref: Any) -> None:
     """+inf and readings above range_max: free cells up to range_max, no hit; a reading of
-    exactly range_max is a hit."""
+    exactly range_max is a hit.
+    """
     rng = np.random.default_rng(544_703)
     for _ in range(6):
         _check_map(student, ref, _interior_case(rng, ref, "no_return"))
@@ -545,7 +548,8 @@ def test_scan_no_return(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_scan_usable_range(student: Any, ref: Any) -> None:
     """params.usable_range: a valid reading beyond it frees the cells up to it and marks nothing
-    occupied, a reading exactly at it is a hit, a no-return frees up to min(range_max, it)."""
+    occupied, a reading exactly at it is a hit, a no-return frees up to min(range_max, it).
+    """
     rng = np.random.default_rng(544_707)
     for k in range(8):
         readings = "usable_beyond_range_max" if k % 4 == 3 else "usable_range"
@@ -595,7 +599,8 @@ def _border_cases(rng: np.random.Generator, ref: Any) -> Iterator[Case]:
 @pytest.mark.points(1)
 def test_scan_leaving_grid(student: Any, ref: Any) -> None:
     """Beams that leave the grid, a robot on its border or outside it: cells outside the grid
-    are dropped, never moved onto an edge."""
+    are dropped, never moved onto an edge.
+    """
     rng = np.random.default_rng(544_704)
     for case in _border_cases(rng, ref):
         _check_map(student, ref, case)
@@ -633,7 +638,8 @@ def _clamp_cases(rng: np.random.Generator) -> Iterator[Case]:
 @pytest.mark.points(1)
 def test_scan_clamp(student: Any, ref: Any) -> None:
     """Clamped to [params.l_min, params.l_max] after adding the whole scan, whatever the clamp
-    (repeated hits against it, a map near it)."""
+    (repeated hits against it, a map near it).
+    """
     rng = np.random.default_rng(544_705)
     for case in _clamp_cases(rng):
         _check_map(student, ref, case)
@@ -778,7 +784,8 @@ def test_build_map_beam_stride(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_build_map_poses_and_order(student: Any, ref: Any) -> None:
     """Scans at scan_pose (not the drifting odometry), in time order (it matters once the
-    clamp binds)."""
+    clamp binds).
+    """
     rng = np.random.default_rng(544_804)
     for k in range(2):
         grid = GridSpec(0.1, 64, 60, -3.2, -3.0)

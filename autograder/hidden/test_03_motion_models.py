@@ -234,7 +234,7 @@ def test_velocity_motion_arcs(student: Any, ref: Any) -> None:
 @VM
 @pytest.mark.points(1)
 def test_velocity_motion_straight(student: Any, ref: Any) -> None:
-    """omega = 0 and |omega| <= 1e-11 rad/s, forwards and backwards: the straight line, 1e-7 m."""
+    """Omega = 0 and |omega| <= 1e-11 rad/s, forwards and backwards: the straight line, 1e-7 m."""
     rng = np.random.default_rng(544_312)
     for omega in (0.0, -0.0, 1e-12, -1e-12, 1e-11, -3e-12):
         for sign in (1.0, -1.0):
@@ -333,7 +333,8 @@ def test_velocity_sampler_noiseless(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_velocity_sampler_moments(student: Any, ref: Any) -> None:
     """Mean and covariance of 20000 samples equal the model's, backwards and clockwise too;
-    the spread grows in proportion to the speed (analytic: sqrt(alpha1) |v| dt)."""
+    the spread grows in proportion to the speed (analytic: sqrt(alpha1) |v| dt).
+    """
     pose = np.array([2.0, -1.0, 0.7])
     for k, (v, omega, dt) in enumerate(SMV_COMMANDS):
         case = f"sample_motion_velocity(v={v}, omega={omega}, dt={dt}, alphas={SMV_ALPHAS})"
@@ -432,7 +433,8 @@ def _smo_noiseless(student: Any, ref: Any, rng: np.random.Generator, prev, now, 
 @pytest.mark.points(1)
 def test_odometry_noiseless(student: Any, ref: Any) -> None:
     """All alphas zero: each particle moves by the odometry step in its own frame (forward
-    steps, turns, pure rotations; odometry headings not wrapped); shapes; no mutation."""
+    steps, turns, pure rotations; odometry headings not wrapped); shapes; no mutation.
+    """
     rng = np.random.default_rng(544_331)
     for _ in range(15):
         prev, now = _odometry_step(rng)
@@ -457,7 +459,8 @@ def test_odometry_noiseless(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_odometry_backward(student: Any, ref: Any) -> None:
     """Reversing: exact without noise, and with AMCL's default alphas (0.2 each) the same
-    distribution as the model's, whose rotations stay small (no half turn)."""
+    distribution as the model's, whose rotations stay small (no half turn).
+    """
     rng = np.random.default_rng(544_332)
     for _ in range(10):
         prev, now = _odometry_step(rng, backward=True)
@@ -484,7 +487,8 @@ SMO_ALPHAS = (0.05, 0.1, 0.2, 0.02)
 @pytest.mark.points(1)
 def test_odometry_moments(student: Any, ref: Any) -> None:
     """Mean and covariance of 20000 samples equal the model's: forward steps with turns left and
-    right, and a pure rotation."""
+    right, and a pure rotation.
+    """
     rng = np.random.default_rng(544_333)
     pose = np.array([-3.0, 2.0, 2.9])
     steps = [_odometry_step(rng) for _ in range(4)]
@@ -505,7 +509,8 @@ def test_odometry_moments(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 def test_odometry_each_alpha(student: Any, ref: Any) -> None:
     """One alpha at a time, on a left and a right turning step: the marginals' distributions
-    equal the model's (KS tests)."""
+    equal the model's (KS tests).
+    """
     pose = np.array([1.0, 1.0, -1.0])
     n = 5000
     # rot1, trans, rot2 = (0.4, 0.5, -0.3) to the left, mirrored to the right

@@ -206,7 +206,8 @@ def test_init_box_and_shape(student: Any) -> None:
 @pytest.mark.points(1)
 def test_init_uniform_and_rng(student: Any) -> None:
     """KS tests of x, y and (wrapped) yaw against the uniform laws, no correlation, and the
-    particles come from rng: the same seed gives the same set, another seed another."""
+    particles come from rng: the same seed gives the same set, another seed another.
+    """
     n = 5000
     for k, box in enumerate(BOXES):
         xmin, ymin, xmax, ymax = box
@@ -255,7 +256,8 @@ def _near_particles(
 @pytest.mark.points(1)
 def test_ips_gaussian_differences(student: Any) -> None:
     """Differences of log-likelihoods equal the Gaussian's, for several sigmas (no yaw near
-    +-pi: that is the next test)."""
+    +-pi: that is the next test).
+    """
     rng = np.random.default_rng(4401)
     for sxy, syaw in [(0.3, 0.2), (0.05, 0.5), (1.5, 0.02)]:
         z = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-1.0, 1.0)])
@@ -269,7 +271,8 @@ def test_ips_gaussian_differences(student: Any) -> None:
 @pytest.mark.points(1)
 def test_ips_wrapped_yaw(student: Any) -> None:
     """Yaw differences across +-pi, and IPS yaws in the seed lab's [-2 pi, 0): the difference is
-    wrapped before it is squared."""
+    wrapped before it is squared.
+    """
     rng = np.random.default_rng(4402)
     for z_yaw in (3.0, -3.0, -5.5, -0.4):  # -5.5 and -0.4: the seed IPS's [-2 pi, 0)
         z = np.array([1.0, -2.0, z_yaw])
@@ -284,7 +287,8 @@ def test_ips_wrapped_yaw(student: Any) -> None:
 @pytest.mark.points(1)
 def test_ips_perfect_particle_and_ref(student: Any, ref: Any) -> None:
     """A particle exactly at the reading gets a finite, highest value; N = 1 works; the values
-    equal the reference's up to a constant; the inputs are not changed."""
+    equal the reference's up to a constant; the inputs are not changed.
+    """
     rng = np.random.default_rng(4403)
     z = np.array([2.0, 1.0, 0.7])
     p = np.vstack([z, _near_particles(rng, z, 50, 2.0)])
@@ -326,7 +330,8 @@ def test_normalize_values(student: Any) -> None:
 @pytest.mark.points(1)
 def test_normalize_extreme(student: Any) -> None:
     """Log-weights far below (-1e4) or above (+1000) zero, spread over hundreds: exp would
-    underflow or overflow; in log space they are ordinary."""
+    underflow or overflow; in log space they are ordinary.
+    """
     rng = np.random.default_rng(4502)
     for centre, spread in [(-1e4, 3.0), (-745.5, 2.0), (1000.0, 5.0), (-2e5, 300.0)]:
         lw = centre + rng.normal(0.0, spread, 300)
@@ -401,7 +406,8 @@ def test_wheel_indices(student: Any) -> None:
 @pytest.mark.points(1)
 def test_wheel_multinomial_counts(student: Any) -> None:
     """Counts pooled over many calls (1800 to 2400 draws): chi-square against the multinomial
-    expectation."""
+    expectation.
+    """
     rng = np.random.default_rng(4711)
     for n, heavy, calls in [(40, 0, 60), (24, 23, 100), (6, 2, 300)]:
         w = _half_weights(rng, n, heavy)
@@ -422,7 +428,8 @@ def test_wheel_multinomial_counts(student: Any) -> None:
 def test_wheel_count_variance(student: Any) -> None:
     """Between calls each count varies like a binomial's, N w (1 - w): the mean of
     (count - N w)^2 / (N w (1 - w)) over 120 calls and 30 indices is 1 (sd about 0.04);
-    systematic resampling gives far less."""
+    systematic resampling gives far less.
+    """
     rng = np.random.default_rng(4712)
     n, calls = 30, 120
     w = _half_weights(rng, n, 4)
@@ -446,7 +453,8 @@ def test_lv_indices(student: Any) -> None:
 @pytest.mark.points(1)
 def test_lv_count_bounds(student: Any) -> None:
     """Every count within floor(N w) and ceil(N w), for random weights and many seeds; equal
-    weights keep every particle once."""
+    weights keep every particle once.
+    """
     rng = np.random.default_rng(4801)
     for trial in range(12):
         n = int(rng.integers(2, 300))
@@ -479,7 +487,8 @@ def test_lv_count_bounds(student: Any) -> None:
 def test_lv_unbiased(student: Any) -> None:
     """Mean counts over 150 calls equal N w (a z-test with the counts' own spread: at most 1/4
     for systematic resampling, none at all when r is fixed); weights that do not sum to 1 work
-    the same."""
+    the same.
+    """
     rng = np.random.default_rng(4802)
     calls = 150
     for scale in (1.0, 40.0):
@@ -501,7 +510,7 @@ def test_lv_unbiased(student: Any) -> None:
 @POSE
 @pytest.mark.points(1)
 def test_pose_xy_weighted(student: Any) -> None:
-    """x and y are the weighted means (weights normalised or not); inputs unchanged."""
+    """X and y are the weighted means (weights normalised or not); inputs unchanged."""
     rng = np.random.default_rng(4901)
     for n, scale in [(1, 1.0), (50, 1.0), (400, 25.0)]:
         p = np.column_stack(
@@ -562,9 +571,10 @@ ODOM_STEPS = [
 @STEP
 @pytest.mark.points(1)
 def test_step_predict(student: Any) -> None:
-    """alphas 0 and a vague reading (ESS stays near N): the particles move by the rigid
+    """Alphas 0 and a vague reading (ESS stays near N): the particles move by the rigid
     odometry displacement in their own frames, in order; weights = normalise(w * likelihood);
-    the inputs are not changed."""
+    the inputs are not changed.
+    """
     rng = np.random.default_rng(5001)
     params = FilterParams(alphas=(0.0, 0.0, 0.0, 0.0), sigma_xy=50.0, sigma_yaw=50.0)
     for prev, now in ODOM_STEPS:
@@ -608,7 +618,8 @@ def test_step_predict(student: Any) -> None:
 @pytest.mark.points(1)
 def test_step_resample_policy(student: Any) -> None:
     """Resample exactly when the ESS after weighting is below resample_threshold * N (then
-    weights 1 / N and particles drawn from the moved set); no reading: predict only."""
+    weights 1 / N and particles drawn from the moved set); no reading: predict only.
+    """
     rng = np.random.default_rng(5002)
     zero = (0.0, 0.0, 0.0, 0.0)
     prev, now = ODOM_STEPS[0]
@@ -701,7 +712,8 @@ def _posterior_stats(result: Any, n: int, call: str) -> np.ndarray:
 def test_step_posterior(student: Any, ref: Any) -> None:
     """The posterior of one noisy step (default alphas, IPS 0.3 m / 0.2 rad), over 200 seeds:
     the mean and the spread of x, y and yaw agree with the reference's (two-sample z-tests),
-    with either resampler; and the same seed gives the same result."""
+    with either resampler; and the same seed gives the same result.
+    """
     rng = np.random.default_rng(5003)
     n, runs = 40, 200
     p0 = _cloud(rng, n)

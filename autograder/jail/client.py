@@ -159,14 +159,16 @@ class Jail:
 
     def _alive(self) -> bool:
         """Whether the worker can take a call: started, and its reply pipe neither at its end
-        nor holding bytes nobody asked for (a dead worker's pipe reads as ready)."""
+        nor holding bytes nobody asked for (a dead worker's pipe reads as ready).
+        """
         if self._worker is None or self._resp is None:
             return False
         return not select.select([self._resp], [], [], 0)[0]
 
     def _kill(self, *, sandbox: bool = False) -> None:
         """End the worker: through the host, or (``sandbox``: a deadline passed) by killing
-        the whole sandbox from outside."""
+        the whole sandbox from outside.
+        """
         worker, self._worker = self._worker, None
         for fd in (self._req, self._resp):
             if fd is not None:
@@ -180,7 +182,8 @@ class Jail:
     # ------------------------------------------------------------------ frames
     def _send(self, meta: dict[str, Any], arrays: dict[str, Any], deadline: float) -> None:
         """A frame to the worker by ``deadline`` (its pipe is non-blocking: a stopped worker
-        that reads nothing makes this a timeout, never a hang)."""
+        that reads nothing makes this a timeout, never a hang).
+        """
         assert self._req is not None
         data = boundary.pack_frame(meta, arrays, caps=self.caps)
         boundary.write_before(self._req, data, deadline)
@@ -378,7 +381,8 @@ class Jail:
 
     def _refused(self, name: str) -> CallOutcome | None:
         """Why ``name`` cannot be called now (poisoned, no time left, no worker), else None:
-        then a worker is ready for it (restarted, with the cells run again, if need be)."""
+        then a worker is ready for it (restarted, with the cells run again, if need be).
+        """
         self.run()
         if name in self.poisoned:
             kind, message = self.poisoned[name]

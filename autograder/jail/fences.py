@@ -117,7 +117,8 @@ def landlock_abi() -> int:
 
 def _ruleset_attr(abi: int) -> tuple[int, bytes]:
     """``struct landlock_ruleset_attr`` for ``abi``: the file rights it handles, and its bytes
-    (8 up to ABI 3, with the network 16, with scopes 24)."""
+    (8 up to ABI 3, with the network 16, with scopes 24).
+    """
     fs = ACCESS_FS_ABI1
     if abi >= 2:
         fs |= ACCESS_FS_REFER

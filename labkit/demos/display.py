@@ -499,5 +499,6 @@ class FigureWidget:
 
     def invalidate(self) -> None:
         """Draw the background again at the next frame (after a change :meth:`background_key`
-        does not see)."""
+        does not see).
+        """
         self._pixels = None

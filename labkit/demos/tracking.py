@@ -439,7 +439,8 @@ class TrackerWidget(FigureWidget):
 
     def draw_frame(self) -> str | None:
         """The tracker at the time slider's step (running the filter first if needed); RMSE and
-        the median time per step as the status line."""
+        the median time per step as the status line.
+        """
         self.tracker.draw_state(self.figure.axes[0], k=int(self.time.value))
         result = self.tracker.run()  # cached: the result just drawn
         if result is None:

@@ -142,7 +142,8 @@ class PolygonObstacle:
 @dataclass(frozen=True, eq=False)
 class MovableBox:
     """A box the robot can push: initial ``center`` (2,) m, ``size`` (2,) m, ``angle`` rad,
-    ``mass`` kg and ``friction`` (floor friction coefficient, dimensionless)."""
+    ``mass`` kg and ``friction`` (floor friction coefficient, dimensionless).
+    """
 
     center: FloatArray
     size: FloatArray
@@ -226,7 +227,8 @@ class World:
 
     def content_bounds(self, margin: float = 0.5) -> tuple[float, float, float, float]:
         """``(xmin, ymin, xmax, ymax)`` around the solids and the start, plus ``margin`` m,
-        clipped to the world's area: what is worth drawing."""
+        clipped to the world's area: what is worth drawing.
+        """
         pts = [p for p in self.static_polygons] + list(self.movable_polygons())
         pts.append(self.start_pose[None, :2])
         if len(self.static_circles):

@@ -68,7 +68,8 @@ def code_cell(source: str, exercise: str | None = None) -> nbformat.NotebookNode
 
 def assert_stripped_but_check_cells(nb) -> None:
     """Solved notebooks carry no outputs, except the expected all-pass report of each
-    ``check(name)`` cell, marked for nbval, which lists every registered check title."""
+    ``check(name)`` cell, marked for nbval, which lists every registered check title.
+    """
     from labkit.checks import registered
 
     for cell in nb.cells:

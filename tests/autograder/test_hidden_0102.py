@@ -139,7 +139,8 @@ def minimal_notebook(
     notebook: str, overrides: dict[str, str] | None = None, *, carry_over: str | None = None
 ) -> nbformat.NotebookNode:
     """Imports, the carry-over cell (02), the reference exercise cells, then ``overrides``
-    (exercise name -> source), last so that they replace the references' definitions."""
+    (exercise name -> source), last so that they replace the references' definitions.
+    """
     module = ref01 if notebook == NB01 else ref02
     nb = nbformat.v4.new_notebook()
     nb.cells = [code_cell(IMPORTS_01 if notebook == NB01 else IMPORTS_02)]
@@ -160,7 +161,8 @@ def grade(
     nb: nbformat.NotebookNode, tmp_path: Path, name: str = "sub", isolation: str = "inprocess"
 ) -> GradeResult:
     """Grade ``nb``; in-process by default (the matrix tests what the hidden tests tell apart,
-    the jail is tested in test_jail.py), jailed where a test says so."""
+    the jail is tested in test_jail.py), jailed where a test says so.
+    """
     path = tmp_path / f"{name}.ipynb"
     nbformat.write(nb, path)
     return grade_notebook(path, isolation=isolation)
@@ -671,7 +673,8 @@ def test_other_correct_answers_score_full_marks(notebook: str, tmp_path: Path) -
 # ----------------------------------------------------------------------------- carry-over
 def test_a_broken_carry_over_is_named_in_the_failures_of_what_uses_it(tmp_path: Path) -> None:
     """02 awards no points for the carry-over functions; a correct integrate_scan that traces
-    with a broken bresenham loses its map tests, and the message says where to look."""
+    with a broken bresenham loses its map tests, and the message says where to look.
+    """
     first_octant = textwrap.dedent(WRONG_BRES["first_octant"][0])
     carry = solution_source(ref01, "world_to_cell") + "\n\n\n" + first_octant
     overrides = {"integrate_scan": scan_variant(), "build_map": build_variant()}

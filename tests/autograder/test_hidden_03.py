@@ -71,7 +71,8 @@ def minimal_notebook(**sources: str) -> nbformat.NotebookNode:
 
 def grade(nb: nbformat.NotebookNode, folder: Path, isolation: str = "inprocess") -> GradeResult:
     """Grade ``nb``; in-process by default (the matrix tests what the hidden tests tell apart,
-    the jail is tested in test_jail.py), jailed where a test says so."""
+    the jail is tested in test_jail.py), jailed where a test says so.
+    """
     path = folder / "submission.ipynb"  # a name that says nothing: the metadata must identify it
     nbformat.write(nb, path)
     return grade_notebook(path, isolation=isolation)

@@ -67,7 +67,8 @@ def reference_source(name: str) -> str:
     """The reference's cell for ``name`` (solution_source leaves out imports from
     ``solutions``: ``sample_motion_odometry`` comes from the carry-over cell), with postponed
     annotations as in the module (its helpers may be annotated with classes defined further
-    down)."""
+    down).
+    """
     return "from __future__ import annotations\n" + solution_source(ref, name)
 
 
@@ -87,7 +88,8 @@ def notebook(cells: dict[str, str]) -> nbformat.NotebookNode:
 
 def grade(cells: dict[str, str], tmp_path: Path, isolation: str = "inprocess") -> GradeResult:
     """Grade the cells; in-process by default (the matrix tests what the hidden tests tell
-    apart, the jail is tested in test_jail.py), jailed where a test says so."""
+    apart, the jail is tested in test_jail.py), jailed where a test says so.
+    """
     path = tmp_path / f"{NOTEBOOK}.ipynb"
     nbformat.write(notebook(cells), path)
     return grade_notebook(path, isolation=isolation)
@@ -398,7 +400,8 @@ VARIANTS = {**WRONG, **{name: (ex, src, set()) for name, (ex, src) in CORRECT.it
 def _groups() -> list[dict[str, str]]:
     """Variants batched into notebooks, at most one per exercise in each: the tests of an
     exercise call only that exercise's function (the step variants are self-contained), so one
-    grading serves several variants."""
+    grading serves several variants.
+    """
     groups: list[dict[str, str]] = []
     for exercise in EXERCISES:
         names = sorted(n for n, (ex, _, _) in VARIANTS.items() if ex == exercise)

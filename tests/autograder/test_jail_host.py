@@ -205,7 +205,8 @@ def test_a_worker_cannot_signal_its_host_or_its_group(host: JailHost) -> None:
 @MODES
 def test_a_worker_cannot_reach_other_processes_through_limits_or_sigio(host: JailHost) -> None:
     """prlimit, scheduling and SIGIO ownership aimed at another process are refused (in the
-    fallback jail they would reach the grader); the same calls on itself still work."""
+    fallback jail they would reach the grader); the same calls on itself still work.
+    """
     with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
         got = jail.call("reach_other_processes", (), {}).result
     assert got == [errno.EPERM] * 5 + [0, 0], got
@@ -268,7 +269,8 @@ def test_a_deadline_leaves_no_process_behind(recwarn: pytest.WarningsRecorder) -
 
 def _gone(pid: int, grace: float = 5.0) -> bool:
     """Whether ``pid`` has ended (gone, or a zombie nobody reaped), within ``grace`` seconds
-    (SIGKILL is delivered asynchronously)."""
+    (SIGKILL is delivered asynchronously).
+    """
     import time
 
     deadline = time.monotonic() + grace
@@ -347,7 +349,8 @@ def test_no_command_line_in_the_jail_holds_the_graders_configuration(
     host: JailHost, sandbox: bool
 ) -> None:
     """The host's configuration (paths, Landlock rules) and bubblewrap's binds are on no argv
-    the worker can read: they used to be, in ``/proc/<host>/cmdline`` and ``/proc/1/cmdline``."""
+    the worker can read: they used to be, in ``/proc/<host>/cmdline`` and ``/proc/1/cmdline``.
+    """
     with Jail(cells(CMDLINES), LIMITS, host=host) as jail:
         out = jail.call("cmdlines", (), {})
     assert out.ok, out
@@ -386,7 +389,8 @@ def fill(n, mb):
 def test_the_working_folder_is_bounded_in_both_jails(sandbox: bool, recwarn) -> None:
     """40 files of 8 MiB against a 64 MiB folder: ENOSPC under bubblewrap's tmpfs, a kill by
     the watchdog in the fallback (which used to let it write them all, then more, to the
-    grader's disk); either way the call fails or stops far short of 320 MiB."""
+    grader's disk); either way the call fails or stops far short of 320 MiB.
+    """
     if sandbox and not sandbox_available():
         pytest.skip("bubblewrap cannot sandbox here")
     limits = Limits(call_timeout=60.0, cell_timeout=30.0, notebook_timeout=120.0, tmp_mb=64)

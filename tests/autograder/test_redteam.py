@@ -968,7 +968,8 @@ DYING_HIDDEN = src(
 
 def test_a_grading_process_that_dies_does_not_abort_the_batch(tmp_path: Path) -> None:
     """Whatever kills a grading process (here a hidden test, standing in for the OOM killer or
-    an attack that got through), the batch completes: the culprit alone is not graded."""
+    an attack that got through), the batch completes: the culprit alone is not graded.
+    """
     hidden = tmp_path / "hidden"
     hidden.mkdir()
     (hidden / "test_00_robot_world.py").write_text(DYING_HIDDEN + "\n")

@@ -591,7 +591,8 @@ def test_intel_map_with_a_usable_range_touches_nothing_beyond_it() -> None:
     """On the Intel log, with a usable range of 15 m no cell farther than that from every scan
     pose changes (plus two cells: a Bresenham cell lies within half a cell of the beam, and the
     beam starts from the robot's cell, not its position); without it, thousands do (the no-return
-    readings traced to 80 m)."""
+    readings traced to 80 m).
+    """
     from scipy.spatial import cKDTree
 
     from labkit.world.carmen import read_carmen

@@ -31,7 +31,7 @@ from solutions.particle_filter import (
 
 
 def wrapped_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a - b on the circle, through complex numbers (independent of any wrap helper)."""
+    """A - b on the circle, through complex numbers (independent of any wrap helper)."""
     return np.angle(np.exp(1j * (np.asarray(a) - np.asarray(b))))
 
 
@@ -480,7 +480,8 @@ def test_run_filter_track_shape_and_sensor_reset_only_when_surprised():
 def kidnapped(log: RunLog, t_kidnap: float, shift: tuple[float, float, float]) -> RunLog:
     """The log with the robot carried away at t_kidnap: every later true pose and IPS reading
     moved by the rigid motion `shift` (dx, dy, dtheta about the kidnap point); odometry, which
-    only sees relative motion, is unchanged."""
+    only sees relative motion, is unchanged.
+    """
     dx, dy, dth = shift
     c0 = log.pose_at(t_kidnap)[:2]
     rot = np.array([[math.cos(dth), -math.sin(dth)], [math.sin(dth), math.cos(dth)]])

@@ -395,7 +395,7 @@ def test_polygons_overlap_touching_contained_and_tolerance():
 
 # ----------------------------------------------------------------------------- circles
 def circle_polygon_signed_depth(center: np.ndarray, r: float, poly: np.ndarray) -> float:
-    """r + d when the centre is inside (d its distance to the boundary), r - d outside."""
+    """R + d when the centre is inside (d its distance to the boundary), r - d outside."""
     d = boundary_distance(center, poly)
     inside = Path(poly).contains_point(center)
     return r + d if inside else r - d

@@ -131,7 +131,7 @@ def check_bres_octants(fn: Fn) -> None:
 
 @public_check("bresenham", "vertical, horizontal and diagonal lines")
 def check_bres_axes(fn: Fn) -> None:
-    """dx = 0, dy = 0 and |dx| = |dy|."""
+    """Dx = 0, dy = 0 and |dx| = |dy|."""
     _bres_compare_case(fn, "axes_and_diagonals")
 
 

@@ -221,7 +221,8 @@ def compare_poses(
     atol: float = ATOL,
 ) -> None:
     """Raise a Mismatch naming the likely mistake unless ``got`` equals ``expected`` exactly
-    (headings wrapped)."""
+    (headings wrapped).
+    """
     if not np.all(np.isfinite(got)):
         raise Mismatch(shown, expected, got, fallback or "your poses contain nan or inf")
     if same_pose(got, expected, atol):

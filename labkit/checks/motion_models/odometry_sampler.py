@@ -224,7 +224,8 @@ SMO_ALPHA_CASES = [
 )
 def check_smo_each_alpha(fn: Fn) -> None:
     """alpha1: rotation from rotation, alpha2: rotation from translation, alpha3: translation
-    from translation, alpha4: translation from rotation."""
+    from translation, alpha4: translation from rotation.
+    """
     prev = np.zeros(3)
     for k, (i, now, stds, exact, centre) in enumerate(SMO_ALPHA_CASES):
         alphas = tuple(0.01 if j == i else 0.0 for j in range(4))

@@ -60,7 +60,7 @@ def _init_particles(fn: Fn, n: int, seed: int, box: Box = INIT_BOX) -> FloatArra
 
 @public_check("init_particles", "returns n particles (x, y, yaw), an array of shape (n, 3)")
 def check_init_shape(fn: Fn) -> None:
-    """n = 500 and n = 1."""
+    """N = 500 and n = 1."""
     for n in (500, 1):
         _init_particles(fn, n, seed=11)
 
@@ -164,7 +164,7 @@ def check_init_rng(fn: Fn) -> None:
     "bad input: n = 0 or a negative n, and an empty box, raise ValueError",
 )
 def check_init_bad_input(fn: Fn) -> None:
-    """n = 0, n = -5, xmax < xmin."""
+    """N = 0, n = -5, xmax < xmin."""
     rng = np.random.default_rng(0)
     for n in (0, -5):
         expect_rejection(

@@ -160,7 +160,7 @@ def _check_moved(p: FloatArray, got: Any, shown: Text) -> None:
     "its own frame",
 )
 def check_step_predict(fn: Fn) -> None:
-    """alphas 0 and a vague reading (sigmas of 1000): the moved particles, in order."""
+    """Alphas 0 and a vague reading (sigmas of 1000): the moved particles, in order."""
     params = FilterParams(alphas=NOISELESS, sigma_xy=1000.0, sigma_yaw=1000.0)
     p, _, got, shown = _step_call(fn, [1.3, 1.1, 0.2], params)
     _check_moved(p, got, shown)

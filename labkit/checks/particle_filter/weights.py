@@ -75,7 +75,7 @@ def check_normalize_small(fn: Fn) -> None:
     "log-weights of -1000 (and +1000) give proper weights, not nan: computed in log space",
 )
 def check_normalize_extreme(fn: Fn) -> None:
-    """exp underflows below about -745 and overflows above about 709."""
+    """Exp underflows below about -745 and overflows above about 709."""
     _compare_weights(fn, np.array([-1000.0, -1001.0, -1002.0, -1005.0]))
     _compare_weights(fn, np.array([1000.0, 999.0, 1000.5]))
     _compare_weights(fn, np.array([-1e4, -1e4 - 3.0, -2e4]))
