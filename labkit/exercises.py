@@ -60,6 +60,11 @@ class Exercise:
         One line: what the function does.
     bonus : bool
         A bonus exercise (its points come on top of the notebook's total).
+    uses : tuple of str
+        The other exercises this one calls in the student's notebook (their functions, from
+        the same namespace). A wrong helper is then charged once: the self-checks say so
+        first, and the grader also grades this exercise given the student's own helpers
+        (error carried forward, :mod:`autograder.carry_forward`).
     """
 
     name: str
@@ -68,6 +73,7 @@ class Exercise:
     points: int
     summary: str
     bonus: bool = False
+    uses: tuple[str, ...] = ()
 
 
 CATALOGUE: tuple[Exercise, ...] = (
@@ -142,6 +148,7 @@ CATALOGUE: tuple[Exercise, ...] = (
         signature="(logodds, grid, pose, ranges, geometry, params)",
         points=6,
         summary="The log-odds grid after one scan from a pose (a new array, clamped).",
+        uses=("world_to_cell", "bresenham", "inverse_sensor_model"),
     ),
     Exercise(
         name="build_map",
@@ -149,6 +156,7 @@ CATALOGUE: tuple[Exercise, ...] = (
         signature="(log, grid, params, beam_stride=1)",
         points=4,
         summary="The log-odds grid of a whole recorded run, from the prior.",
+        uses=("integrate_scan",),
     ),
     Exercise(
         name="velocity_motion",
@@ -184,6 +192,7 @@ CATALOGUE: tuple[Exercise, ...] = (
         signature="(particles, ips_pose, sigma_xy, sigma_yaw)",
         points=3,
         summary="Log-likelihood (N,) of an IPS reading: Gaussian in position and wrapped yaw.",
+        uses=("wrap_angle",),
     ),
     Exercise(
         name="normalize_log_weights",
@@ -226,6 +235,14 @@ CATALOGUE: tuple[Exercise, ...] = (
         signature="(particles, weights, odom_prev, odom_now, ips_pose, params, rng)",
         points=4,
         summary="One predict / weight / resample step; returns (particles, weights).",
+        uses=(
+            "sample_motion_odometry",
+            "ips_likelihood",
+            "normalize_log_weights",
+            "effective_sample_size",
+            "low_variance_resample",
+            "resampling_wheel",
+        ),
     ),
 )
 
