@@ -5,7 +5,9 @@ Imported by the test modules next to it (pytest puts this folder on ``sys.path``
 
 from __future__ import annotations
 
+import csv
 import inspect
+from pathlib import Path
 from typing import Any
 
 import nbformat
@@ -33,3 +35,9 @@ def notebook(*cells: nbformat.NotebookNode) -> nbformat.NotebookNode:
     nb = nbformat.v4.new_notebook()
     nb.cells = [code("import numpy as np"), *cells]
     return nb
+
+
+def read_grades(out: Path) -> dict[str, dict[str, str]]:
+    """The rows of ``out/grades.csv`` by student, as the text the gradebook holds."""
+    with (out / "grades.csv").open(newline="") as f:
+        return {row["student"]: row for row in csv.DictReader(f)}
