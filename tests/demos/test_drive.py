@@ -26,7 +26,7 @@ from labkit.demos import DriveDemo, DriveSession, drive_demo
 from labkit.world.robot import RobotConfig
 from labkit.world.worlds import World, load_world, parse_world
 
-NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "00_robot_world.ipynb"
+NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "00_robot_world.ipynb"
 LAB_START = load_world("lab_room").start_pose
 
 

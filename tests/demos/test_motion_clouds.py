@@ -40,7 +40,7 @@ from labkit.world.make_logs import LOGS_DIR
 from solutions import motion_models as mm
 from solutions import particle_filter as pf
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 NB03 = NOTEBOOKS / "03_motion_models.ipynb"
 NB04 = NOTEBOOKS / "04_particle_filter.ipynb"
 

@@ -55,7 +55,7 @@ from solutions import motion_models as mm
 from solutions import occupancy_mapping as om
 from solutions import particle_filter as pf
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 VIEW_MIME = "application/vnd.jupyter.widget-view+json"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

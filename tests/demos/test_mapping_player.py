@@ -44,7 +44,7 @@ from labkit.world.log import RunLog
 from labkit.world.make_logs import LOGS_DIR
 from solutions.occupancy_mapping import build_map, integrate_scan
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
 NB01 = NOTEBOOKS / "01_grids_and_bresenham.ipynb"
 NB02 = NOTEBOOKS / "02_occupancy_mapping.ipynb"
 
