@@ -1,13 +1,21 @@
-"""JupyterLab in headless Chromium, driven by Playwright: what the widget test and the bench share.
+"""The demo notebooks of the widget tests and the bench, and JupyterLab to run them in Chromium.
 
-``tests/test_widgets_in_jupyterlab.py`` checks that the demos render and answer in a real
-browser; ``benchmarks/bench_demos.py`` times each demo from a control change to the new
-picture. Both start JupyterLab with :func:`jupyterlab` on a generated notebook, open it in
-Debian's Chromium (:func:`chromium_path`, :func:`launch_chromium`; never ``playwright install``),
-run every cell with JupyterLab's own command (:func:`open_and_run_all`) and time a key press or
-a click until the ``<img>`` in the cell's Output widget is a new one (:func:`press_and_time`,
-:func:`click_and_time`: in the page, from the input event to the first animation frame with the
-new image, and Playwright's round trip).
+One home for what ``tests/demos/test_in_jupyterlab.py``, ``tests/demos/test_headless_widgets.py``,
+``tests/demos/test_display.py`` and ``benchmarks/bench_demos.py`` share:
+
+* the notebooks: :data:`SETUP` (the first cell: imports, with the reference functions of
+  ``solutions`` standing in for the student's, and the recorded runs), :data:`SMALL_DEMOS` (each
+  demo made on small inputs, for the tests), :data:`MOVES` (one control of each moved, as a
+  student would), :func:`demo_cell` and :func:`move_cell` (the two as notebook cells),
+  :func:`notebook_of` and :func:`png_images` (the frames a run of one shows);
+* JupyterLab in headless Chromium, driven by Playwright: the tests check that the demos render
+  and answer in a real browser, the bench times each demo from a control change to the new
+  picture. :func:`jupyterlab` serves a generated notebook, opened in Debian's Chromium
+  (:func:`chromium_path`, :func:`launch_chromium`; never ``playwright install``); every cell is
+  run with JupyterLab's own command (:func:`open_and_run_all`) and a key press or a click is
+  timed until the ``<img>`` in the cell's Output widget is a new one (:func:`press_and_time`,
+  :func:`click_and_time`: in the page, from the input event to the first animation frame with
+  the new image, and Playwright's round trip).
 
 Cells are counted as ``document.querySelectorAll('.jp-CodeCell')`` counts them, from 0. Every
 wait is bounded by :data:`WAIT_MS`; a failure raises (Playwright's ``Error`` or
@@ -33,6 +41,73 @@ from typing import Any
 
 import nbformat
 from nbformat.v4 import new_code_cell, new_notebook
+
+SETUP = """\
+import numpy as np
+
+from labkit.demos import (
+    bresenham_explorer,
+    drive_demo,
+    mapping_player,
+    motion_clouds,
+    resampling_wheel_demo,
+    tracking_demo,
+)
+from labkit.grid import GridSpec, seed_lab_grid
+from labkit.mapping import MappingParams
+from labkit.world import load_log
+from labkit.world.make_logs import LOGS_DIR
+from solutions import grids_and_bresenham as gb
+from solutions import motion_models as mm
+from solutions import occupancy_mapping as om
+from solutions import particle_filter as pf
+
+lidar_run = load_log(LOGS_DIR / "lab_room_lidar.npz")
+kinect_run = load_log(LOGS_DIR / "lab_room_kinect.npz")
+fast_run = load_log(LOGS_DIR / "lab_room_fast.npz")
+small_grid = GridSpec.covering(-3.0, -2.0, 6.0, 5.5, resolution=0.1)
+few_w = np.random.default_rng(4).dirichlet(np.ones(15))
+"""
+"""The first cell of every demo notebook: the demo functions, the reference functions that stand
+in for the student's, and the recorded runs the demos are made on."""
+
+SMALL_DEMOS: dict[str, str] = {
+    "drive": 'drive_demo("lab_room", seed=0, laser="lidar360")',
+    "bresenham_explorer": "bresenham_explorer(gb.bresenham, gb.grid_traversal, end=(7, 3))",
+    "mapping_player": "mapping_player(lidar_run, small_grid, om.integrate_scan, start=5)",
+    "motion_clouds": "motion_clouds(mm.sample_motion_velocity, n=200, steps=2)",
+    "resampling_wheel": (
+        "resampling_wheel_demo(np.linspace(1.0, 3.0, 12), pf.resampling_wheel, "
+        'others={"low variance": pf.low_variance_resample})'
+    ),
+    "tracking": (
+        "tracking_demo(fast_run, pf.particle_filter_step, pf.init_particles, pf.estimate_pose, "
+        "n_particles=100)"
+    ),
+}
+"""Each demo (by its module's name) as an expression, on small inputs (after :data:`SETUP`)."""
+
+MOVES: dict[str, str] = {
+    "drive": "demo.v.value = 0.5\ndemo.drive_short.click()",
+    "bresenham_explorer": "demo.x1.value = -6",
+    "mapping_player": "demo.scan.value = 25",
+    "motion_clouds": "demo.alpha_sliders[0].value = 0.5",
+    "resampling_wheel": "demo.draw_slider.value = 3",
+    "tracking": "demo.time.value = 5",
+}
+"""One control of each demo moved, as statements on ``demo``, the demo's widget object
+(``box.demo``); each draws a new frame."""
+
+
+def demo_cell(name: str) -> str:
+    """A cell that makes the small demo ``name`` as ``<name>_box`` and displays it."""
+    return f"{name}_box = {SMALL_DEMOS[name]}\n{name}_box"
+
+
+def move_cell(name: str) -> str:
+    """A cell that makes the move of :data:`MOVES` on the demo :func:`demo_cell` made."""
+    return f"demo = {name}_box.demo\n{MOVES[name]}"
+
 
 WAIT_MS = 90_000
 """Bound of every wait in the browser, ms: generous, two cores shared with other jobs."""
@@ -87,15 +162,31 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def notebook_of(cells: list[str]) -> nbformat.NotebookNode:
-    """A notebook of code cells ``cells`` with the ``python3`` kernel."""
-    nb = new_notebook(cells=[new_code_cell(source) for source in cells])
+def notebook_of(cells: list[str | nbformat.NotebookNode]) -> nbformat.NotebookNode:
+    """A notebook of ``cells`` (sources of code cells, or cells) with the ``python3`` kernel."""
+    nb = new_notebook(cells=[new_code_cell(c) if isinstance(c, str) else c for c in cells])
     nb.metadata["kernelspec"] = {
         "name": "python3",
         "display_name": "Python 3 (ipykernel)",
         "language": "python",
     }
     return nb
+
+
+def png_images(outputs: Any) -> list[bytes]:
+    """The PNG images among notebook outputs, or an Output widget's, decoded.
+
+    ``outputs`` is a cell's or an ``ipywidgets.Output``'s list of output dicts; the images are
+    those of its ``display_data`` and ``execute_result`` outputs, in order.
+    """
+    import base64
+
+    return [
+        base64.b64decode(out["data"]["image/png"])
+        for out in outputs
+        if out.get("output_type") in ("display_data", "execute_result")
+        and "image/png" in out.get("data", {})
+    ]
 
 
 @dataclass

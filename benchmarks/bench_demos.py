@@ -2,7 +2,8 @@
 
 The six demos are made as the student notebooks make them (the reference functions of
 ``solutions`` standing in for the student's), in one notebook that JupyterLab serves to headless
-Chromium (:mod:`benchmarks._jupyterlab`, the machinery of ``tests/test_widgets_in_jupyterlab.py``).
+Chromium (:mod:`benchmarks._jupyterlab`, with its first cell :data:`~benchmarks._jupyterlab.SETUP`:
+the machinery of ``tests/demos/test_in_jupyterlab.py``).
 Each demo's control (:data:`CONTROLS`) is moved with the keyboard, or clicked, ``WARMUP``
 times untimed and ``REPEAT`` times timed, the kernel left idle between two changes. A change is
 timed in the page, from the ``keydown`` (``mousedown``) event to the first animation frame after
@@ -53,31 +54,6 @@ WARMUP = 3
 REPEAT = 15
 TARGET_MS = 150.0
 
-SETUP = """\
-import numpy as np
-
-from labkit.demos import (
-    bresenham_explorer,
-    drive_demo,
-    mapping_player,
-    motion_clouds,
-    resampling_wheel_demo,
-    tracking_demo,
-)
-from labkit.grid import seed_lab_grid
-from labkit.mapping import MappingParams
-from labkit.world import load_log
-from labkit.world.make_logs import LOGS_DIR
-from solutions import grids_and_bresenham as gb
-from solutions import motion_models as mm
-from solutions import occupancy_mapping as om
-from solutions import particle_filter as pf
-
-kinect_run = load_log(LOGS_DIR / "lab_room_kinect.npz")
-fast_run = load_log(LOGS_DIR / "lab_room_fast.npz")
-few_w = np.random.default_rng(4).dirichlet(np.ones(15))
-"""
-
 DEMOS: dict[str, str] = {
     "drive": 'drive_demo(world="lab_room", seed=0, laser="lidar360")',
     "bresenham_explorer": "bresenham_explorer(gb.bresenham, gb.grid_traversal, end=(7, 3))",
@@ -95,7 +71,8 @@ DEMOS: dict[str, str] = {
         "n_particles=600)"
     ),
 }
-"""Each demo as its notebook makes it (notebooks 00 to 04), with the reference functions."""
+"""Each demo as its notebook makes it (notebooks 00 to 04), with the reference functions (after
+:data:`benchmarks._jupyterlab.SETUP`; the tests make smaller ones, its ``SMALL_DEMOS``)."""
 
 
 @dataclass(frozen=True)
@@ -147,7 +124,7 @@ def _buttons(demo: Any) -> list[Any]:
 def make_demos() -> dict[str, Any]:
     """The six demos' widget objects (``box.demo``), made in this process."""
     namespace: dict[str, Any] = {}
-    exec(SETUP, namespace)  # the benchmark's own source above
+    exec(browser.SETUP, namespace)  # the notebook's first cell
     return {name: eval(make, namespace).demo for name, make in DEMOS.items()}
 
 
@@ -224,7 +201,7 @@ def browser_times(warmup: int = WARMUP, repeat: int = REPEAT) -> dict[str, list[
     from playwright.sync_api import sync_playwright
 
     names = list(DEMOS)
-    nb = browser.notebook_of([SETUP] + [DEMOS[n] for n in names])
+    nb = browser.notebook_of([browser.SETUP, *(DEMOS[n] for n in names)])
     times: dict[str, list[browser.Change]] = {}
     with tempfile.TemporaryDirectory(prefix="bench-demos-") as tmp:
         with browser.jupyterlab(nb, Path(tmp)) as lab, sync_playwright() as pw:

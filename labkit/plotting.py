@@ -30,8 +30,9 @@ MOVABLE_COLOR = "tab:orange"
 
 
 def _segments(seg: np.ndarray) -> Any:
-    """Line segments, shape (K, 2, 2), as ``LineCollection`` takes them (its stubs want a
-    sequence; an array of segments is one).
+    """Line segments, shape (K, 2, 2), as ``LineCollection`` takes them.
+
+    Its type stubs want a sequence; an array of segments is one.
     """
     return seg
 
@@ -128,6 +129,7 @@ def draw_scan(
     mount_x: float = 0.0,
     rays: bool = True,
     color: str = "tab:red",
+    max_rays: int | None = None,
 ) -> list[Any]:
     """Draw a scan from ``pose``: rays to valid hits (optional) and the hit points.
 
@@ -142,9 +144,46 @@ def draw_scan(
         Readings, m.
     geometry : ScanGeometry
         Beam directions and valid interval.
+    ax : matplotlib Axes, optional
+        Where to draw; default the current axes.
     mount_x : float
         Sensor offset forward of the robot centre, m.
+    rays : bool
+        Draw the rays (to the hits, and the faint ones of invalid readings).
+    color : str
+        Colour of the hits and of the rays to them.
+    max_rays : int, optional
+        Draw the rays of every ``ceil(n_beams / max_rays)``-th beam only, ``>= 1``; every hit
+        is still drawn. For a widget's frame, whose limits are set: hundreds of rays cost it
+        tens of milliseconds and look like a hundred, a solid fan. Thinned rays leave the
+        axes' data limits alone, and a kind of ray with none to draw adds no collection.
+        None (the default) draws every ray.
+
+    Returns
+    -------
+    list of matplotlib artists
+        The rays to the hits and the faint rays (a ``LineCollection`` each, when drawn), then
+        the hits.
+
+    Raises
+    ------
+    ValueError
+        When ``max_rays`` is not an integer ``>= 1``.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> ax = Figure().add_subplot()
+    >>> g = ScanGeometry(-1.0, 0.01, 200, 0.1, 4.0)
+    >>> ranges = np.r_[np.full(150, 2.0), np.full(50, np.inf)]  # 50 readings without a hit
+    >>> rays, far, hits = draw_scan((0, 0, 0), ranges, g, ax=ax, max_rays=50)
+    >>> len(rays.get_segments()), len(far.get_segments()), len(hits.get_offsets())
+    (38, 12, 150)
     """
+    if max_rays is not None and (
+        isinstance(max_rays, bool) or not isinstance(max_rays, int | np.integer) or max_rays < 1
+    ):
+        raise ValueError(f"draw_scan: max_rays must be an integer >= 1 or None, found {max_rays!r}")
     ax = _axes(ax)
     x, y, th = np.asarray(pose, dtype=float)
     r = np.asarray(ranges, dtype=float)
@@ -155,26 +194,21 @@ def draw_scan(
     hy = oy + np.where(valid, r, 0.0) * np.sin(ang)
     artists: list[Any] = []
     if rays:
-        hits = np.stack([np.full(valid.sum(), ox), np.full(valid.sum(), oy)], axis=1)
-        seg = np.stack([hits, np.stack([hx[valid], hy[valid]], axis=1)], axis=1)
-        artists.append(
-            ax.add_collection(LineCollection(_segments(seg), colors=color, alpha=0.25, lw=0.6))
+        length = np.where(valid, r, geometry.range_max)
+        ends = np.stack([ox + length * np.cos(ang), oy + length * np.sin(ang)], axis=1)
+        segments = np.stack([np.broadcast_to([ox, oy], ends.shape), ends], axis=1)
+        thin = max_rays is not None
+        every = max(1, -(-len(r) // int(max_rays))) if max_rays is not None else 1
+        pick = np.arange(len(r)) % every == 0
+        styles: tuple[tuple[np.ndarray, dict[str, Any]], ...] = (
+            (pick & valid, {"colors": color, "alpha": 0.25, "lw": 0.6}),
+            (pick & ~valid, {"colors": "0.6", "alpha": 0.2, "lw": 0.5, "linestyles": "dotted"}),
         )
-        far = ~valid
-        ex = ox + geometry.range_max * np.cos(ang[far])
-        ey = oy + geometry.range_max * np.sin(ang[far])
-        seg = np.stack(
-            [
-                np.stack([np.full(far.sum(), ox), np.full(far.sum(), oy)], axis=1),
-                np.stack([ex, ey], axis=1),
-            ],
-            axis=1,
-        )
-        artists.append(
-            ax.add_collection(
-                LineCollection(_segments(seg), colors="0.6", alpha=0.2, lw=0.5, linestyles="dotted")
-            )
-        )
+        artists += [
+            ax.add_collection(LineCollection(_segments(segments[which]), **style), autolim=not thin)
+            for which, style in styles
+            if not thin or which.any()  # an empty collection costs a frame a millisecond
+        ]
     artists.append(ax.scatter(hx[valid], hy[valid], s=4, color=color, zorder=3))
     return artists
 

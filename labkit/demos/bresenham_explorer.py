@@ -25,7 +25,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from matplotlib.collections import LineCollection, PatchCollection
@@ -33,6 +33,7 @@ from matplotlib.patches import Rectangle
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import ArrayLike, NDArray
 
+from labkit.demos.controls import slider
 from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
@@ -303,19 +304,8 @@ class BresenhamExplorer:
     def draw(self, ax: Axes, show_traversal: bool = True) -> list[str]:
         """Draw the grid, the exact traversal (optional), Bresenham's cells and the ideal line.
 
-        The same as :meth:`draw_static` then :meth:`draw_state`.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes
-            Where to draw.
-        show_traversal : bool
-            Also outline the cells of the exact traversal (when there is one).
-
-        Returns
-        -------
-        list of str
-            The problems found with the Bresenham cells (see :func:`cell_problems`).
+        The same as :meth:`draw_static` then :meth:`draw_state` (its ``show_traversal``): the
+        problems found with the Bresenham cells (see :func:`cell_problems`).
         """
         self.draw_static(ax)
         return self.draw_state(ax, show_traversal=show_traversal)
@@ -394,11 +384,9 @@ class BresenhamExplorerWidget(FigureWidget):
     Parameters
     ----------
     explorer : BresenhamExplorer
-        What to explore.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution.
+        What to explore (the widget's :attr:`~labkit.demos.display.FigureWidget.model`).
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -408,38 +396,27 @@ class BresenhamExplorerWidget(FigureWidget):
         Outline the exact traversal's cells (disabled without a traversal function).
     status : ipywidgets.Label
         The cells found, the problems with them, or the message of an error.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above, laid out; display this.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
     The grid lines, ticks, labels and the legend are the background
-    (:class:`~labkit.demos.display.FigureWidget`): a frame draws only the cells, the lines and
-    the title.
+    (:class:`~labkit.demos.display.FigureWidget`, whose ``output``, ``widget``, ``frames`` and
+    ``last_png`` it has too): a frame draws only the cells, the lines and the title.
     """
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.1, "right": 0.97, "bottom": 0.13, "top": 0.93}
 
     def __init__(
         self, explorer: BresenhamExplorer, figsize: tuple[float, float] = (5.5, 5.5), dpi: int = 80
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi)
+        super().__init__(figsize, dpi, model=explorer)
         self.explorer = explorer
         s = explorer.span
-
-        def slider(name: str, value: int) -> Any:
-            return w.IntSlider(value=value, min=-s, max=s, step=1, description=name)
-
-        self.x0 = slider("x0", explorer.x0)
-        self.y0 = slider("y0", explorer.y0)
-        self.x1 = slider("x1", explorer.x1)
-        self.y1 = slider("y1", explorer.y1)
+        self.x0, self.y0, self.x1, self.y1 = (
+            slider(name, getattr(explorer, name), -s, s) for name in ("x0", "y0", "x1", "y1")
+        )
         self.show_traversal = w.Checkbox(
             value=explorer.traversal_fn is not None,
             description="exact traversal",
@@ -458,12 +435,6 @@ class BresenhamExplorerWidget(FigureWidget):
     def _changed(self) -> None:
         self.explorer.set_endpoints(self.x0.value, self.y0.value, self.x1.value, self.y1.value)
         self.redraw()
-
-    def draw_background(self) -> None:
-        """The grid lines, limits and labels, on one axes."""
-        ax = self.figure.add_subplot()
-        self.figure.subplots_adjust(left=0.1, right=0.97, bottom=0.13, top=0.93)
-        self.explorer.draw_static(ax)
 
     def background_key(self) -> Hashable:
         """The span of the end points (the grid drawn)."""
@@ -522,7 +493,4 @@ def bresenham_explorer(
         one line instead).
     """
     explorer = BresenhamExplorer(bresenham_fn, traversal_fn, start=start, end=end, span=span)
-    demo = BresenhamExplorerWidget(explorer)
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    return BresenhamExplorerWidget(explorer).boxed()

@@ -39,22 +39,19 @@ import time
 import traceback
 import zlib
 from collections.abc import Callable, Hashable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     import ipywidgets
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from labkit.scan import ScanGeometry
-
 __all__ = [
+    "FRAME_RAYS",
     "FigureWidget",
     "display_png",
-    "draw_scan_thinned",
     "figure_png",
     "image_output",
     "in_kernel",
@@ -62,6 +59,11 @@ __all__ = [
     "show_frame",
     "show_png",
 ]
+
+
+FRAME_RAYS = 120
+"""At most this many rays of a scan in a demo's frame (:func:`labkit.plotting.draw_scan`'s
+``max_rays``): hundreds cost a frame tens of milliseconds and look the same, a solid fan."""
 
 
 def in_kernel() -> bool:
@@ -116,80 +118,6 @@ def rgba_png(rgba: Any) -> bytes:
             chunk(b"IEND", b""),
         )
     )
-
-
-def draw_scan_thinned(
-    pose: Any,
-    ranges: Any,
-    geometry: ScanGeometry,
-    ax: Axes,
-    mount_x: float = 0.0,
-    max_rays: int = 120,
-) -> list[Any]:
-    """Draw a scan as :func:`labkit.plotting.draw_scan` does, with at most ``max_rays`` rays.
-
-    Every hit is drawn; the rays (to the hits, and the faint dotted ones of invalid readings
-    out to ``range_max``) are those of every ``ceil(n_beams / max_rays)``-th beam, each kind
-    a ``LineCollection`` when there is one to draw. A frame's
-    hundreds of rays cost a demo tens of milliseconds and look the same as a hundred: a solid
-    fan.
-
-    Parameters
-    ----------
-    pose : array_like, shape (3,)
-        Robot pose, m and rad.
-    ranges : array_like, shape (n_beams,)
-        Readings, m.
-    geometry : ScanGeometry
-        Beam directions and valid interval.
-    ax : matplotlib Axes
-        Where to draw.
-    mount_x : float
-        Sensor offset forward of the robot centre, m.
-    max_rays : int
-        At most this many rays, ``>= 1``.
-
-    Returns
-    -------
-    list of matplotlib artists
-
-    Examples
-    --------
-    >>> from matplotlib.figure import Figure
-    >>> from labkit.scan import ScanGeometry
-    >>> ax = Figure().add_subplot()
-    >>> g = ScanGeometry(-1.0, 0.01, 200, 0.1, 4.0)
-    >>> ranges = np.r_[np.full(150, 2.0), np.full(50, np.inf)]  # 50 readings without a hit
-    >>> rays, far, hits = draw_scan_thinned((0, 0, 0), ranges, g, ax, max_rays=50)
-    >>> len(rays.get_segments()), len(far.get_segments()), len(hits.get_offsets())
-    (38, 12, 150)
-    """
-    from matplotlib.collections import LineCollection
-
-    from labkit.plotting import draw_scan
-
-    x, y, th = np.asarray(pose, dtype=np.float64)
-    r = np.asarray(ranges, dtype=np.float64)
-    ox, oy = x + mount_x * np.cos(th), y + mount_x * np.sin(th)
-    ang = th + geometry.angles()
-    valid = geometry.valid(r)
-    every = -(-len(r) // max(int(max_rays), 1))
-    pick = np.zeros(len(r), dtype=bool)
-    pick[::every] = True
-    length = np.where(valid, r, geometry.range_max)
-    ends = np.stack([ox + length * np.cos(ang), oy + length * np.sin(ang)], axis=1)
-    origin = np.broadcast_to([ox, oy], ends.shape)
-    segments: Any = np.stack([origin, ends], axis=1)
-    styles: tuple[tuple[NDArray[np.bool_], dict[str, Any]], ...] = (
-        (pick & valid, {"colors": "tab:red", "alpha": 0.25, "lw": 0.6}),
-        (pick & ~valid, {"colors": "0.6", "alpha": 0.2, "lw": 0.5, "linestyles": "dotted"}),
-    )
-    rays = [
-        ax.add_collection(LineCollection(segments[which], **style), autolim=False)
-        for which, style in styles
-        if which.any()  # an empty collection costs a frame a millisecond for nothing
-    ]
-    return [*rays, *draw_scan(pose, r, geometry, ax=ax, mount_x=mount_x, rays=False)]
 
 
 def image_output(png: bytes) -> dict[str, Any]:
@@ -285,17 +213,21 @@ def _titles(ax: Axes) -> list[Any]:
 class FigureWidget:
     """The base of the demos' widgets: one figure kept from frame to frame, shown in an Output.
 
-    A demo's widget class builds its controls, calls ``FigureWidget.__init__``, lays out
-    :attr:`widget` (with :meth:`layout`) and calls :meth:`redraw` once. It fills in three
-    methods:
+    A demo's widget class builds its controls, calls ``FigureWidget.__init__`` with the plain
+    class it shows (its ``model``), lays out :attr:`widget` (with :meth:`layout`) and calls
+    :meth:`redraw` once; its demo function returns :meth:`boxed`. It fills in:
 
-    * :meth:`draw_background`: draw on :attr:`figure` what stays from frame to frame (the axes,
-      their limits, ticks and labels, a world's walls, a grid's lines);
     * :meth:`draw_frame`: add to the axes what this frame shows (its artists are removed
       before the next frame) and set the titles; return the status line, or None to leave it
       as it is;
+    * :attr:`margins`, where the one axes of the default :meth:`draw_background` sits: that
+      axes gets what stays from frame to frame (limits, ticks, labels, a world's walls) from
+      ``model.draw_static(ax)``; or :meth:`draw_background` itself, for other axes;
     * :meth:`background_key` (optional): a value that changes when the background must be
       drawn again (default: never, the background is drawn once).
+
+    Controls that change the model go through :meth:`apply`, which shows a setting the model
+    refuses on the status line instead of drawing.
 
     A frame is blitted: the background is drawn in full once and its pixels kept; each frame
     restores them and draws only the axes' titles (a title that says the same as in the last
@@ -313,20 +245,25 @@ class FigureWidget:
     figsize : tuple of float
         Figure size, inches.
     dpi : int
-        Figure resolution, dots per inch.
+        Figure resolution, dots per inch; small keeps a frame fast.
     status : bool
         Whether the widget has a status line (:attr:`status`).
+    model : object, optional
+        The plain class the widget shows (a ``DriveSession``, a ``MappingPlayer``...), with
+        ``draw_static(ax)`` for the default :meth:`draw_background`.
 
     Attributes
     ----------
+    model : object or None
+        The plain class shown (each demo's widget also names it: ``session``, ``player``...).
     figure : matplotlib Figure
         The figure drawn on, with an Agg canvas.
     output : ipywidgets.Output
         Where the frame is shown.
     status : ipywidgets.Label or None
-        The status line (None when ``status`` is false).
+        The status line (None when ``status`` is false): what is shown, or an error.
     widget : ipywidgets.VBox
-        The whole widget (set by :meth:`layout`); display this.
+        The whole widget, controls, status line and output (set by :meth:`layout`).
     frames : int
         How many frames were drawn.
     backgrounds : int
@@ -351,11 +288,22 @@ class FigureWidget:
     (2, 1, 'x = 0.5', 1)
     """
 
-    def __init__(self, figsize: tuple[float, float], dpi: int = 72, *, status: bool = True) -> None:
+    margins: ClassVar[dict[str, float]] = {}
+    """``Figure.subplots_adjust``'s keywords for the one axes of :meth:`draw_background`."""
+
+    def __init__(
+        self,
+        figsize: tuple[float, float],
+        dpi: int = 72,
+        *,
+        status: bool = True,
+        model: Any = None,
+    ) -> None:
         import ipywidgets as w
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
+        self.model = model
         self.figure = Figure(figsize=figsize, dpi=dpi)
         self._canvas = FigureCanvasAgg(self.figure)
         self.output = w.Output()
@@ -372,7 +320,16 @@ class FigureWidget:
 
     # ------------------------------------------------------------------ filled in by a demo
     def draw_background(self) -> None:
-        """Draw what stays from frame to frame on :attr:`figure` (empty, or just cleared)."""
+        """Draw what stays from frame to frame on :attr:`figure` (empty, or just cleared).
+
+        By default: nothing without a :attr:`model`; with one, one axes placed by
+        :attr:`margins`, on which the model draws its static part (``model.draw_static(ax)``).
+        """
+        if self.model is None:
+            return
+        ax = self.figure.add_subplot()
+        self.figure.subplots_adjust(**self.margins)
+        self.model.draw_static(ax)
 
     def draw_frame(self) -> str | None:
         """Add this frame's artists and set the titles; the status line, or None."""
@@ -390,6 +347,31 @@ class FigureWidget:
         tail = [self.status, self.output] if self.status is not None else [self.output]
         self.widget = w.VBox([*rows, *tail])
         return self.widget
+
+    def boxed(self) -> Any:
+        """:attr:`widget`, with this object as its ``demo`` attribute: what a demo returns.
+
+        Display the box (make it the last expression of a cell); ``box.demo`` is the widget
+        object, its controls and :attr:`model`.
+        """
+        box: Any = self.widget
+        box.demo = self
+        return box
+
+    def apply(self, change: Callable[[], object]) -> None:
+        """Run ``change`` (say, copy the controls into the model), then :meth:`redraw`.
+
+        A ``ValueError`` of ``change`` (a setting the model refuses) is shown on the status
+        line instead, as ``"error: <its message>"``, and nothing is drawn.
+        """
+        try:
+            change()
+        except ValueError as exc:  # shown to the student instead of vanishing in a log
+            if self.status is None:
+                raise
+            self.status.value = f"error: {exc}"
+            return
+        self.redraw()
 
     def render(self) -> tuple[bytes, str | None]:
         """Draw a frame: ``(PNG bytes, status line or None)``.
@@ -498,7 +480,8 @@ class FigureWidget:
             self.status.value = status[0]
 
     def invalidate(self) -> None:
-        """Draw the background again at the next frame (after a change :meth:`background_key`
-        does not see).
+        """Draw the background again at the next frame.
+
+        For a change that :meth:`background_key` does not see.
         """
         self._pixels = None

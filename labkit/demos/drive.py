@@ -27,15 +27,16 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Hashable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from matplotlib.collections import PatchCollection
 from matplotlib.patches import Polygon
 from numpy.typing import NDArray
 
-from labkit.demos.display import FigureWidget, draw_scan_thinned
-from labkit.plotting import MOVABLE_COLOR, draw_robot, draw_trajectory, draw_world
+from labkit.demos.controls import slider
+from labkit.demos.display import FRAME_RAYS, FigureWidget
+from labkit.plotting import MOVABLE_COLOR, draw_robot, draw_scan, draw_trajectory, draw_world
 from labkit.scan import ScanGeometry
 from labkit.world.robot import RobotConfig
 from labkit.world.sensors import LaserConfig, kinect_config, lidar360_config
@@ -206,8 +207,8 @@ class DriveSession:
         """Draw what moves: the boxes where they are now, the path, the robot, its scan, a title.
 
         The scan's hits are all drawn, its rays thinned to about a hundred
-        (:func:`~labkit.demos.display.draw_scan_thinned`); the title says the time, the status
-        line of the widget the pose.
+        (:data:`~labkit.demos.display.FRAME_RAYS`); the title says the time, the status line of
+        the widget the pose.
 
         Parameters
         ----------
@@ -225,7 +226,9 @@ class DriveSession:
         pose = self.pose
         scan = self.scan() if show_scan else None
         if scan is not None and self.laser is not None:
-            draw_scan_thinned(pose, scan[0], scan[1], ax, mount_x=self.laser.mount_x)
+            draw_scan(
+                pose, scan[0], scan[1], ax=ax, mount_x=self.laser.mount_x, max_rays=FRAME_RAYS
+            )
         draw_robot(pose, ax=ax, radius=self.robot.radius)
         ax.set_title(f"{self.world.name}, t = {self.t:.1f} s", fontsize=9)
 
@@ -236,11 +239,9 @@ class DriveDemo(FigureWidget):
     Parameters
     ----------
     session : DriveSession
-        What to drive.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution; small keeps a redraw fast.
+        What to drive (the widget's :attr:`~labkit.demos.display.FigureWidget.model`).
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -252,45 +253,26 @@ class DriveDemo(FigureWidget):
         Whether the scan is drawn.
     status : ipywidgets.Label
         The pose, or the message of an error.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above, laid out; display this.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
-    The walls and the start pose are the background (:class:`~labkit.demos.display.FigureWidget`):
-    a frame draws only the boxes, the path, the scan and the robot.
+    The walls and the start pose are the background (:class:`~labkit.demos.display.FigureWidget`,
+    whose ``output``, ``widget``, ``frames`` and ``last_png`` it has too): a frame draws only
+    the boxes, the path, the scan and the robot.
     """
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.12, "right": 0.97, "bottom": 0.1, "top": 0.93}
 
     def __init__(
         self, session: DriveSession, figsize: tuple[float, float] = (5.5, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi)
+        super().__init__(figsize, dpi, model=session)
         self.session = session
-        cfg = session.robot
-        self.v = w.FloatSlider(
-            value=min(0.3, cfg.max_speed),
-            min=-cfg.max_speed,
-            max=cfg.max_speed,
-            step=0.05,
-            description="v [m/s]",
-            continuous_update=False,
-        )
-        self.omega = w.FloatSlider(
-            value=0.0,
-            min=-cfg.max_turn_rate,
-            max=cfg.max_turn_rate,
-            step=0.05,
-            description="ω [rad/s]",
-            continuous_update=False,
-        )
+        v, omega = session.robot.max_speed, session.robot.max_turn_rate
+        self.v = slider("v [m/s]", 0.3, -v, v, 0.05, live=False)
+        self.omega = slider("ω [rad/s]", 0.0, -omega, omega, 0.05, live=False)
         self.drive_short = w.Button(description="drive 0.5 s", icon="play")
         self.drive_long = w.Button(description="drive 2 s", icon="forward")
         self.reset = w.Button(description="reset", icon="undo")
@@ -306,22 +288,13 @@ class DriveDemo(FigureWidget):
         self.redraw()
 
     def _drive(self, seconds: float) -> None:
-        try:
-            self.session.drive(float(self.v.value), float(self.omega.value), seconds)
-        except ValueError as exc:  # shown to the student instead of vanishing in a log
-            self.status.value = f"error: {exc}"
-            return
-        self.redraw()
+        self.apply(
+            lambda: self.session.drive(float(self.v.value), float(self.omega.value), seconds)
+        )
 
     def _reset(self) -> None:
         self.session.reset()
         self.redraw()
-
-    def draw_background(self) -> None:
-        """The walls, fixed obstacles and start pose, on one axes."""
-        ax = self.figure.add_subplot()
-        self.figure.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)
-        self.session.draw_static(ax)
 
     def background_key(self) -> Hashable:
         """The world (a new one after ``session.world`` is replaced)."""
@@ -354,7 +327,4 @@ def drive_demo(
         Display it (make it the last expression of a cell). The :class:`DriveDemo` behind it is
         its ``demo`` attribute.
     """
-    demo = DriveDemo(DriveSession(world, seed=seed, laser=laser))
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    return DriveDemo(DriveSession(world, seed=seed, laser=laser)).boxed()

@@ -12,6 +12,11 @@ a player: a scan slider with a play button, sliders for ``p_occ``, ``p_free``, t
 beam stride, a status line and an ``ipywidgets.Output`` in which the map, the robot and its
 beams are redrawn.
 
+One file of some 530 lines, a little over the kit's 500: like every module of
+:mod:`labkit.demos` it holds one demo whole, the plain class, its widget and the function a
+notebook calls, so that a reader finds them together; the player's map cache and its parameters
+are one object, whose state the widget reads.
+
 Examples
 --------
 >>> from labkit.scan import ScanGeometry
@@ -33,15 +38,16 @@ from __future__ import annotations
 import dataclasses
 import numbers
 from collections.abc import Callable, Hashable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from labkit.demos.display import FigureWidget, draw_scan_thinned
+from labkit.demos.controls import slider
+from labkit.demos.display import FRAME_RAYS, FigureWidget
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
-from labkit.plotting import draw_robot
+from labkit.plotting import draw_robot, draw_scan
 from labkit.scan import ScanGeometry
 from labkit.world.log import RunLog
 
@@ -310,16 +316,7 @@ class MappingPlayer:
     def draw(self, ax: Axes, k: int | None = None, show_beams: bool = True) -> None:
         """Draw the probability map after scan ``k``, the robot and the beams of scan ``k``.
 
-        The same as :meth:`draw_static` then :meth:`draw_state`.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes
-            Where to draw.
-        k : int, optional
-            The scan index, from 0; default the latest one shown (:attr:`k`).
-        show_beams : bool
-            Draw the beams in use (every ``beam_stride``-th one) of scan ``k``.
+        The same as :meth:`draw_static` then :meth:`draw_state` (its ``k`` and ``show_beams``).
         """
         self.draw_static(ax)
         self.draw_state(ax, k=k, show_beams=show_beams)
@@ -349,8 +346,7 @@ class MappingPlayer:
             scans from 1: "scan k + 1 of n_scans".
         show_beams : bool
             Draw the beams in use (every ``beam_stride``-th one) of scan ``k``: all their hits,
-            and about a hundred of their rays
-            (:func:`~labkit.demos.display.draw_scan_thinned`).
+            and about a hundred of their rays (:data:`~labkit.demos.display.FRAME_RAYS`).
         """
         k = self.k if k is None else int(k)
         prob = self.prob_at(k)
@@ -365,7 +361,8 @@ class MappingPlayer:
         )  # as draw_grid draws it, leaving draw_static's labels alone
         pose = self.log.scan_pose[k]
         if show_beams:
-            draw_scan_thinned(pose, self.log.scan_ranges[k, :: self._stride], self.geometry, ax)
+            ranges = self.log.scan_ranges[k, :: self._stride]
+            draw_scan(pose, ranges, self.geometry, ax=ax, max_rays=FRAME_RAYS)
         draw_robot(pose, ax=ax)
         ax.set_title(f"scan {k + 1} of {self.n_scans}, t = {self.log.scan_t[k]:.1f} s", fontsize=8)
 
@@ -380,15 +377,14 @@ class MappingPlayerWidget(FigureWidget):
     Parameters
     ----------
     player : MappingPlayer
-        What to play; the widget starts at its scan :attr:`MappingPlayer.k`.
+        What to play (the widget's :attr:`~labkit.demos.display.FigureWidget.model`); the widget
+        starts at its scan :attr:`MappingPlayer.k`.
     play_step : int
         Scans per step of the play button.
     interval : int
         Milliseconds between steps of the play button.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution; small keeps a redraw fast.
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -405,20 +401,15 @@ class MappingPlayerWidget(FigureWidget):
         Draw the beams of the current scan.
     status : ipywidgets.Label
         What is shown, or the message of an error.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above, laid out; display this.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
-    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`):
-    a frame draws only the map, the beams, the robot and the title.
+    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`,
+    whose ``output``, ``widget``, ``frames`` and ``last_png`` it has too): a frame draws only
+    the map, the beams, the robot and the title.
     """
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.1, "right": 0.98, "bottom": 0.09, "top": 0.93}
 
     def __init__(
         self,
@@ -430,50 +421,19 @@ class MappingPlayerWidget(FigureWidget):
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi)
+        super().__init__(figsize, dpi, model=player)
         self.player = player
-        p = player.params
-        n = player.n_scans
-        self.scan = w.IntSlider(value=player.k + 1, min=1, max=n, step=1, description="scan")
-        self.play = w.Play(
-            value=player.k + 1, min=1, max=n, step=int(play_step), interval=int(interval)
-        )
+        p, n, k = player.params, player.n_scans, player.k
+        self.scan = slider("scan", k + 1, 1, n)
+        self.play = w.Play(value=k + 1, min=1, max=n, step=int(play_step), interval=int(interval))
         w.link((self.play, "value"), (self.scan, "value"))
-        slow = {"continuous_update": False}
-        self.p_occ = w.FloatSlider(
-            value=min(max(p.p_occ, 0.51), 0.99),
-            min=0.51,
-            max=0.99,
-            step=0.01,
-            description="p_occ",
-            **slow,
-        )
-        self.p_free = w.FloatSlider(
-            value=min(max(p.p_free, 0.01), 0.49),
-            min=0.01,
-            max=0.49,
-            step=0.01,
-            description="p_free",
-            **slow,
-        )
-        self.clamp = w.FloatSlider(
-            value=min(max(max(abs(p.l_min), abs(p.l_max)), 0.5), 50.0),
-            min=0.5,
-            max=50.0,
-            step=0.5,
-            description="clamp ±",
-            **slow,
-        )
+        self.p_occ = slider("p_occ", p.p_occ, 0.51, 0.99, 0.01, live=False)
+        self.p_free = slider("p_free", p.p_free, 0.01, 0.49, 0.01, live=False)
+        clamp = max(abs(p.l_min), abs(p.l_max))
+        self.clamp = slider("clamp ±", clamp, 0.5, 50.0, 0.5, live=False)
         assert player.log.scan_geometry is not None
         max_stride = max(1, player.log.scan_geometry.n_beams // 10)
-        self.beam_stride = w.IntSlider(
-            value=min(player.beam_stride, max_stride),
-            min=1,
-            max=max_stride,
-            step=1,
-            description="beam stride",
-            **slow,
-        )
+        self.beam_stride = slider("beam stride", player.beam_stride, 1, max_stride, live=False)
         self.show_beams = w.Checkbox(value=True, description="show beams")
         self.scan.observe(lambda _change: self.redraw(), names="value")
         self.show_beams.observe(lambda _change: self.redraw(), names="value")
@@ -493,23 +453,14 @@ class MappingPlayerWidget(FigureWidget):
         return int(self.scan.value) - 1
 
     def _params_changed(self) -> None:
-        try:
-            self.player.set_params(
+        self.apply(
+            lambda: self.player.set_params(
                 p_occ=float(self.p_occ.value),
                 p_free=float(self.p_free.value),
                 clamp=float(self.clamp.value),
                 beam_stride=int(self.beam_stride.value),
             )
-        except ValueError as exc:
-            self.status.value = f"error: {exc}"
-            return
-        self.redraw()
-
-    def draw_background(self) -> None:
-        """The map's axes: limits, ticks and labels."""
-        ax = self.figure.add_subplot()
-        self.figure.subplots_adjust(left=0.1, right=0.98, bottom=0.09, top=0.93)
-        self.player.draw_static(ax)
+        )
 
     def background_key(self) -> Hashable:
         """The grid (its extent sets the limits) and the parameters (the x label names them)."""
@@ -582,7 +533,4 @@ def mapping_player(
             f"from 1, as on the slider), found {start!r}"
         )
     player.k = int(start) - 1
-    demo = MappingPlayerWidget(player, play_step=play_step)
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    return MappingPlayerWidget(player, play_step=play_step).boxed()

@@ -37,11 +37,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from labkit.demos.controls import slider
 from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
@@ -244,14 +245,7 @@ class MotionClouds:
     def draw(self, ax: Axes, show_headings: int = 60) -> None:
         """Draw the start pose and each step's cloud (position dots, a few heading ticks).
 
-        The same as :meth:`draw_static` then :meth:`draw_state`.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes
-            Where to draw.
-        show_headings : int
-            Draw the heading of this many particles of the last cloud as short lines.
+        The same as :meth:`draw_static` then :meth:`draw_state` (its ``show_headings``).
         """
         self.draw_static(ax)
         self.draw_state(ax, show_headings=show_headings)
@@ -328,11 +322,10 @@ class MotionCloudsWidget(FigureWidget):
     Parameters
     ----------
     clouds : MotionClouds
-        What to show; the sliders start at its settings.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution.
+        The clouds shown (the widget's :attr:`~labkit.demos.display.FigureWidget.model`); the
+        sliders start at its alphas, command, particle count and steps.
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -342,70 +335,41 @@ class MotionCloudsWidget(FigureWidget):
         The three components of the command.
     n, steps : ipywidgets.IntSlider
         Particle count and number of steps.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above; display it.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
-    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`),
-    drawn again only when the snapped view (:meth:`MotionClouds.view_limits`) changes.
+    The axes, ticks and labels are the background (:class:`~labkit.demos.display.FigureWidget`,
+    whose ``output``, ``widget``, ``frames`` and ``last_png`` it has too), drawn again only
+    when the snapped view (:meth:`MotionClouds.view_limits`) changes. It has no status line.
     """
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.12, "right": 0.97, "bottom": 0.1, "top": 0.92}
 
     def __init__(
         self, clouds: MotionClouds, figsize: tuple[float, float] = (6.0, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi, status=False)
+        super().__init__(figsize, dpi, status=False, model=clouds)
         self.clouds = clouds
         self._view: tuple[float, float, float, float] | None = None
-        style = {"description_width": "70px"}
+        opts: dict[str, Any] = {"live": False, "style": {"description_width": "70px"}}
         self.alpha_sliders = [
-            w.FloatSlider(
-                value=float(a),
-                min=0.0,
-                max=max(1.0, float(a)),
-                step=0.005,
-                readout_format=".3f",
-                description=f"α{i + 1}",
-                continuous_update=False,
-                style=style,
-            )
-            for i, a in enumerate(clouds.alphas)
+            slider(f"α{i + 1}", a, 0.0, max(1.0, a), 0.005, readout_format=".3f", **opts)
+            for i, a in enumerate(map(float, clouds.alphas))
         ]
         ranges = (
             [(-0.7, 0.7), (-3.14, 3.14), (0.0, 5.0)]
             if clouds.kind == "velocity"
             else [(-2.0, 2.0), (-2.0, 2.0), (-math.pi, math.pi)]
         )
+        labels = KINDS[clouds.kind]["labels"]
         self.command_sliders = [
-            w.FloatSlider(
-                value=float(c),
-                min=min(lo, float(c)),
-                max=max(hi, float(c)),
-                step=0.05,
-                description=label,
-                continuous_update=False,
-                style=style,
-            )
-            for c, (lo, hi), label in zip(
-                clouds.command, ranges, KINDS[clouds.kind]["labels"], strict=True
-            )
+            slider(label, c, min(lo, c), max(hi, c), 0.05, **opts)
+            for c, (lo, hi), label in zip(map(float, clouds.command), ranges, labels, strict=True)
         ]
-        self.n = w.IntSlider(
-            value=clouds.n, min=50, max=max(5000, clouds.n), step=50, description="particles",
-            continuous_update=False, style=style,
-        )  # fmt: skip
-        self.steps = w.IntSlider(
-            value=clouds.steps, min=1, max=max(10, clouds.steps), description="steps",
-            continuous_update=False, style=style,
-        )  # fmt: skip
+        self.n = slider("particles", clouds.n, 50, max(5000, clouds.n), 50, **opts)
+        self.steps = slider("steps", clouds.steps, 1, max(10, clouds.steps), **opts)
         for s in [*self.alpha_sliders, *self.command_sliders, self.n, self.steps]:
             s.observe(lambda _change: self.update(), names="value")
         self.layout(
@@ -422,12 +386,6 @@ class MotionCloudsWidget(FigureWidget):
         c.command = np.array([s.value for s in self.command_sliders], dtype=np.float64)
         c.n, c.steps = int(self.n.value), int(self.steps.value)
         self.redraw()
-
-    def draw_background(self) -> None:
-        """One axes with equal aspect and the axis labels."""
-        ax = self.figure.add_subplot()
-        self.figure.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.92)
-        self.clouds.draw_static(ax)
 
     def draw_frame(self) -> None:
         """The start pose and the clouds (or the "not implemented yet" box); no status line."""
@@ -458,9 +416,5 @@ def motion_clouds(
     ipywidgets.VBox
         Display it. The :class:`MotionCloudsWidget` behind it is its ``demo`` attribute.
     """
-    demo = MotionCloudsWidget(
-        MotionClouds(fn, kind=kind, alphas=alphas, command=command, n=n, steps=steps, seed=seed)
-    )
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    clouds = MotionClouds(fn, kind, alphas, command, n=n, steps=steps, seed=seed)
+    return MotionCloudsWidget(clouds).boxed()

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from labkit.demos.controls import slider
 from labkit.demos.display import FigureWidget
 
 if TYPE_CHECKING:
@@ -140,11 +141,11 @@ class ResamplingWheel:
         return np.asarray(mpl.colormaps["tab20"](np.arange(self.n) % 20), dtype=np.float64)
 
     def count_limit(self) -> float:
-        """The top of the counts axis: room for ``N w``, the spin's largest count and the
-        legend above them.
+        """The top of the counts axis.
 
-        The same for every draw of a spin, and for most spins: a count above
-        ``ceil(N max(w)) + 2`` is needed to raise it.
+        Room for ``N w``, the spin's largest count and the legend above them. The same for
+        every draw of a spin, and for most spins: a count above ``ceil(N max(w)) + 2`` is
+        needed to raise it.
         """
         top = max(int(self.counts().max()), int(np.ceil(self.n * self.weights.max())) + 2)
         return 1.35 * top + 0.5
@@ -235,13 +236,12 @@ class ResamplingWheelWidget(FigureWidget):
     Parameters
     ----------
     wheel : ResamplingWheel
-        What to show; it is spun once here.
+        What to show (the widget's :attr:`~labkit.demos.display.FigureWidget.model`); it is
+        spun once here.
     resamplers : mapping of str to callable, optional
         Resamplers to choose from by name (a dropdown); default only ``wheel.resampler``.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution.
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -253,20 +253,13 @@ class ResamplingWheelWidget(FigureWidget):
         A new spin (the next generator).
     choice : ipywidgets.Dropdown
         Which resampler.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above; display it.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
     The axes, the particle ticks and the legend are the background
-    (:class:`~labkit.demos.display.FigureWidget`), drawn again when a spin changes the height
-    of the counts axis; a frame draws the slices, the pointer, the bars and ``N w``.
+    (:class:`~labkit.demos.display.FigureWidget`, whose ``output``, ``widget``, ``frames`` and
+    ``last_png`` it has too), drawn again when a spin changes the height of the counts axis; a
+    frame draws the slices, the pointer, the bars and ``N w``. It has no status line.
     """
 
     def __init__(
@@ -278,12 +271,12 @@ class ResamplingWheelWidget(FigureWidget):
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi, status=False)
+        super().__init__(figsize, dpi, status=False, model=wheel)
         self.wheel = wheel
         default = getattr(wheel.resampler, "__name__", "resampler")
         self.resamplers = dict(resamplers) if resamplers else {default: wheel.resampler}
         n = wheel.n
-        self.draw_slider = w.IntSlider(value=n, min=0, max=n, description="draws")
+        self.draw_slider = slider("draws", n, 0, n)
         self.play = w.Play(value=n, min=0, max=n, step=1, interval=300)
         w.jslink((self.play, "value"), (self.draw_slider, "value"))
         self.spin_again = w.Button(description="spin again", icon="refresh")
@@ -351,7 +344,4 @@ def resampling_wheel_demo(
     """
     name = getattr(resampler, "__name__", "resampler")
     options = {name: resampler, **(dict(others) if others else {})}
-    demo = ResamplingWheelWidget(ResamplingWheel(weights, resampler, seed=seed), options)
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    return ResamplingWheelWidget(ResamplingWheel(weights, resampler, seed=seed), options).boxed()

@@ -44,12 +44,13 @@ import dataclasses
 import time
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from labkit.angles import normalize_angle
+from labkit.demos.controls import slider
 from labkit.demos.display import FigureWidget
 from labkit.filtering import FilterParams
 from labkit.world.log import RunLog
@@ -252,14 +253,7 @@ class Tracker:
     def draw(self, ax: Axes, k: int | None = None) -> None:
         """Draw the world, the IPS readings, true and estimated paths up to step ``k``.
 
-        The same as :meth:`draw_static` then :meth:`draw_state`.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes
-            Where to draw.
-        k : int, optional
-            The step to show (default the last); its particles and the true robot are drawn.
+        The same as :meth:`draw_static` then :meth:`draw_state` (its ``k``).
         """
         self.draw_static(ax)
         self.draw_state(ax, k=k)
@@ -345,11 +339,10 @@ class TrackerWidget(FigureWidget):
     Parameters
     ----------
     tracker : Tracker
-        What to show; the sliders start at its settings.
-    figsize : tuple of float
-        Figure size, inches.
-    dpi : int
-        Figure resolution.
+        The filter run shown (the widget's :attr:`~labkit.demos.display.FigureWidget.model`);
+        the sliders start at its particle count and noise.
+    figsize, dpi
+        As for :class:`~labkit.demos.display.FigureWidget`.
 
     Attributes
     ----------
@@ -361,45 +354,32 @@ class TrackerWidget(FigureWidget):
         The IPS reading shown; ``play`` steps it.
     status : ipywidgets.Label
         RMSE and time per step, or an error.
-    output : ipywidgets.Output
-        Where the figure is drawn.
-    widget : ipywidgets.VBox
-        Everything above; display it.
-    frames : int
-        How many times the figure was drawn.
-    last_png : bytes
-        The latest figure as PNG.
 
     Notes
     -----
-    The world and the legend are the background (:class:`~labkit.demos.display.FigureWidget`):
-    a frame draws the readings, the paths, the particles and the robot. Moving the time slider
-    only draws; the other sliders run the filter again first.
+    The world and the legend are the background (:class:`~labkit.demos.display.FigureWidget`,
+    whose ``output``, ``widget``, ``frames`` and ``last_png`` it has too): a frame draws the
+    readings, the paths, the particles and the robot. Moving the time slider only draws; the
+    other sliders run the filter again first.
     """
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.1, "right": 0.98, "bottom": 0.14, "top": 0.93}
 
     def __init__(
         self, tracker: Tracker, figsize: tuple[float, float] = (6.0, 5.0), dpi: int = 80
     ) -> None:
         import ipywidgets as w
 
-        super().__init__(figsize, dpi)
+        super().__init__(figsize, dpi, model=tracker)
         self.tracker = tracker
         p = tracker.params
-        opts = {"continuous_update": False, "style": {"description_width": "80px"}}
-        self.n = w.IntSlider(
-            value=tracker.n_particles, min=50, max=5000, step=50, description="particles", **opts
-        )
-        self.sigma_xy = w.FloatSlider(
-            value=p.sigma_xy, min=0.02, max=1.5, step=0.02, description="σ_xy [m]", **opts
-        )
-        self.sigma_yaw = w.FloatSlider(
-            value=p.sigma_yaw, min=0.02, max=1.5, step=0.02, description="σ_yaw [rad]", **opts
-        )
-        self.alpha = w.FloatSlider(
-            value=p.alphas[0], min=0.0, max=1.0, step=0.01, description="α1..α4", **opts
-        )
+        opts: dict[str, Any] = {"live": False, "style": {"description_width": "80px"}}
+        self.n = slider("particles", tracker.n_particles, 50, 5000, 50, **opts)
+        self.sigma_xy = slider("σ_xy [m]", p.sigma_xy, 0.02, 1.5, 0.02, **opts)
+        self.sigma_yaw = slider("σ_yaw [rad]", p.sigma_yaw, 0.02, 1.5, 0.02, **opts)
+        self.alpha = slider("α1..α4", p.alphas[0], 0.0, 1.0, 0.01, **opts)
         K = len(tracker.log.ips_t)
-        self.time = w.IntSlider(value=K - 1, min=0, max=K - 1, description="reading", **opts)
+        self.time = slider("reading", K - 1, 0, K - 1, **opts)
         self.play = w.Play(value=K - 1, min=0, max=K - 1, step=1, interval=200)
         w.jslink((self.play, "value"), (self.time, "value"))
         for s in (self.n, self.sigma_xy, self.sigma_yaw, self.alpha):
@@ -412,34 +392,30 @@ class TrackerWidget(FigureWidget):
         self.redraw()
 
     def update(self) -> None:
-        """Copy the sliders into the tracker (re-running the filter) and redraw."""
-        try:
-            params = dataclasses.replace(
-                self.tracker.params,
-                sigma_xy=float(self.sigma_xy.value),
-                sigma_yaw=float(self.sigma_yaw.value),
-                alphas=(float(self.alpha.value),) * 4,
-            )
-        except ValueError as exc:
-            self.status.value = f"error: {exc}"
-            return
-        self.tracker.params = params
-        self.tracker.n_particles = int(self.n.value)
-        self.redraw()
+        """Copy the sliders into the tracker (re-running the filter) and redraw.
 
-    def draw_background(self) -> None:
-        """The run's world and the legend, on one axes."""
-        ax = self.figure.add_subplot()
-        self.figure.subplots_adjust(left=0.1, right=0.98, bottom=0.14, top=0.93)
-        self.tracker.draw_static(ax)
+        Settings the tracker refuses are shown on the status line, and nothing changes.
+        """
+        self.apply(self._copy_sliders)
+
+    def _copy_sliders(self) -> None:
+        params = dataclasses.replace(
+            self.tracker.params,
+            sigma_xy=float(self.sigma_xy.value),
+            sigma_yaw=float(self.sigma_yaw.value),
+            alphas=(float(self.alpha.value),) * 4,
+        )
+        self.tracker.n_particles = int(self.n.value)  # checked first: all or nothing
+        self.tracker.params = params
 
     def background_key(self) -> Hashable:
         """The run (its world is the background)."""
         return id(self.tracker.log)
 
     def draw_frame(self) -> str | None:
-        """The tracker at the time slider's step (running the filter first if needed); RMSE and
-        the median time per step as the status line.
+        """The tracker at the time slider's step, running the filter first if needed.
+
+        The status line: RMSE and the median time per step.
         """
         self.tracker.draw_state(self.figure.axes[0], k=int(self.time.value))
         result = self.tracker.run()  # cached: the result just drawn
@@ -477,7 +453,4 @@ def tracking_demo(
         Display it. The :class:`TrackerWidget` behind it is its ``demo`` attribute.
     """
     tracker = Tracker(log, step, init, estimate, n_particles=n_particles, params=params, seed=seed)
-    demo = TrackerWidget(tracker)
-    box: Any = demo.widget
-    box.demo = demo
-    return box
+    return TrackerWidget(tracker).boxed()

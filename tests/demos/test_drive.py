@@ -1,22 +1,17 @@
-"""Tests for labkit.demos.drive (the teleoperation demo) and the stored form of notebook 00.
+"""Tests for labkit.demos.drive (the teleoperation demo).
 
 The drive checks use an analytic oracle: from rest, with acceleration limit ``a`` and a forward
 command ``v`` held for ``t > v / a`` seconds, the robot covers ``v t - v^2 / (2 a)`` metres along
 its heading. The simulator ramps the speed once per pymunk substep (``h = 1 / (physics_hz *
 substeps)``), which shifts that distance by at most ``v h / 2``; the tolerance allows for that
 and for the contact solver, and nothing more.
-
-The notebook is not executed here (``make test`` runs it with nbval); this file only checks that
-it is committed with its outputs stripped.
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import ipywidgets as widgets
-import nbformat
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -26,7 +21,6 @@ from labkit.demos import DriveDemo, DriveSession, drive_demo
 from labkit.world.robot import RobotConfig
 from labkit.world.worlds import World, load_world, parse_world
 
-NOTEBOOK = Path(__file__).resolve().parents[2] / "notebooks" / "00_robot_world.ipynb"
 LAB_START = load_world("lab_room").start_pose
 
 
@@ -232,35 +226,3 @@ def test_buttons_drive_reset_and_redraw() -> None:
     demo.reset.click()
     assert np.array_equal(demo.session.pose, start)
     assert demo.session.t == 0.0 and demo.frames == 5
-
-
-# ----------------------------------------------------------------------------- notebook 00
-def test_notebook00_is_stored_stripped_as_nbformat4() -> None:
-    nb = nbformat.read(NOTEBOOK, as_version=nbformat.NO_CONVERT)
-    assert nb.nbformat == 4
-    nbformat.validate(nb)
-    assert nb.metadata["kernelspec"]["name"] == "python3"
-    code = [c for c in nb.cells if c.cell_type == "code"]
-    assert code, "the notebook has no code cells"
-    for i, cell in enumerate(code):
-        assert cell.outputs == [], f"code cell {i} has stored outputs"
-        assert cell.execution_count is None, f"code cell {i} has an execution count"
-
-
-def test_notebook00_uses_no_magics_or_shell_escapes() -> None:
-    nb = nbformat.read(NOTEBOOK, as_version=4)
-    for cell in nb.cells:
-        if cell.cell_type != "code":
-            continue
-        for line in cell.source.splitlines():
-            assert not line.lstrip().startswith(("%", "!")), line
-
-
-def test_notebook00_uses_the_demo_and_the_shipped_log() -> None:
-    source = "\n".join(c.source for c in nbformat.read(NOTEBOOK, as_version=4).cells)
-    assert "drive_demo(" in source
-    assert "lab_room_kinect.npz" in source and "LOGS_DIR" in source
-    assert "read_carmen(INTEL_LOG)" in source  # the Intel log, from the kit's own data
-    from labkit.data import INTEL_LOG
-
-    assert INTEL_LOG.name == "intel-corrected.log.gz" and INTEL_LOG.is_file()

@@ -4,7 +4,8 @@ Two layers, each the way a student meets the demos:
 
 1. **Kernel** (always runs). A small notebook makes each demo with the reference functions on
    small inputs (one cell each), then moves one control of each from a later cell, as a student
-   dragging a slider would. It runs through nbclient with a real ipykernel and
+   dragging a slider would (the cells of :mod:`benchmarks._jupyterlab`: ``SETUP``,
+   ``demo_cell``, ``move_cell``). It runs through nbclient with a real ipykernel and
    ``store_widget_state=True``: nbclient plays the frontend's part (it keeps every widget model's
    state from the comm messages and captures what an ``ipywidgets.Output`` shows into that
    model's ``outputs``, as JupyterLab's widget manager does). The oracles are the frontend's
@@ -27,7 +28,6 @@ Two layers, each the way a student meets the demos:
 
 from __future__ import annotations
 
-import base64
 import copy
 import hashlib
 import json
@@ -42,7 +42,7 @@ from typing import Any, NoReturn
 
 import nbformat
 import pytest
-from nbformat.v4 import new_code_cell, new_notebook
+from nbformat.v4 import new_code_cell
 
 from benchmarks import _jupyterlab as browser
 
@@ -51,39 +51,18 @@ VIEW_MIME = "application/vnd.jupyter.widget-view+json"
 STATE_MIME = "application/vnd.jupyter.widget-state+json"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
-SETUP = """\
-import numpy as np
-
-from labkit.demos import (
-    bresenham_explorer,
-    drive_demo,
-    mapping_player,
-    motion_clouds,
-    resampling_wheel_demo,
-    tracking_demo,
-)
-from labkit.grid import GridSpec
-from labkit.world import load_log
-from labkit.world.make_logs import LOGS_DIR
-from solutions import grids_and_bresenham as gb
-from solutions import motion_models as mm
-from solutions import occupancy_mapping as om
-from solutions import particle_filter as pf
-"""
-
 
 @dataclass(frozen=True)
 class Demo:
-    """One demo of the notebook: how it is made, which controls it documents, what is moved.
+    """One demo of the notebook: which controls it documents, what is moved.
 
+    The demo is made by ``browser.demo_cell(name)`` and moved by ``browser.move_cell(name)``.
     ``controls`` counts the widget models of the demo's tree by model name, from the
-    ``Attributes`` section of its widget class (the layout boxes are not counted). The control
-    moved is the one of ``moved_model`` whose ``description`` is ``moved_description``; it must
-    end with ``moved_value``.
+    ``Attributes`` section of its widget class and of ``FigureWidget`` (the layout boxes are not
+    counted). The control moved is the one of ``moved_model`` whose ``description`` is
+    ``moved_description``; it must end with ``moved_value``.
     """
 
-    make: str
-    change: str
     controls: dict[str, int]
     moved_model: str
     moved_description: str
@@ -91,9 +70,7 @@ class Demo:
 
 
 DEMOS: dict[str, Demo] = {
-    "drive_demo": Demo(
-        make='drive = drive_demo("lab_room", seed=0, laser="lidar360")\ndrive',
-        change="drive.demo.v.value = 0.5\ndrive.demo.drive_short.click()",
+    "drive": Demo(
         controls={
             "FloatSliderModel": 2,
             "ButtonModel": 3,
@@ -106,21 +83,12 @@ DEMOS: dict[str, Demo] = {
         moved_value=0.5,
     ),
     "bresenham_explorer": Demo(
-        make="bres = bresenham_explorer(gb.bresenham, gb.grid_traversal, end=(7, 3))\nbres",
-        change="bres.demo.x1.value = -6",
         controls={"IntSliderModel": 4, "CheckboxModel": 1, "LabelModel": 1, "OutputModel": 1},
         moved_model="IntSliderModel",
         moved_description="x1",
         moved_value=-6,
     ),
     "mapping_player": Demo(
-        make=(
-            'run = load_log(LOGS_DIR / "lab_room_lidar.npz")\n'
-            "grid = GridSpec.covering(-3.0, -2.0, 6.0, 5.5, resolution=0.1)\n"
-            "player = mapping_player(run, grid, om.integrate_scan, start=5)\n"
-            "player"
-        ),
-        change="player.demo.scan.value = 25",
         controls={
             "PlayModel": 1,
             "IntSliderModel": 2,
@@ -134,22 +102,12 @@ DEMOS: dict[str, Demo] = {
         moved_value=25,
     ),
     "motion_clouds": Demo(
-        make="clouds = motion_clouds(mm.sample_motion_velocity, n=200, steps=2)\nclouds",
-        change="clouds.demo.alpha_sliders[0].value = 0.5",
         controls={"FloatSliderModel": 9, "IntSliderModel": 2, "OutputModel": 1},
         moved_model="FloatSliderModel",
         moved_description="α1",
         moved_value=0.5,
     ),
-    "resampling_wheel_demo": Demo(
-        make=(
-            "wheel = resampling_wheel_demo(\n"
-            "    np.linspace(1.0, 3.0, 12), pf.resampling_wheel,\n"
-            '    others={"low variance": pf.low_variance_resample},\n'
-            ")\n"
-            "wheel"
-        ),
-        change="wheel.demo.draw_slider.value = 3",
+    "resampling_wheel": Demo(
         controls={
             "PlayModel": 1,
             "IntSliderModel": 1,
@@ -161,16 +119,7 @@ DEMOS: dict[str, Demo] = {
         moved_description="draws",
         moved_value=3,
     ),
-    "tracking_demo": Demo(
-        make=(
-            'fast = load_log(LOGS_DIR / "lab_room_fast.npz")\n'
-            "track = tracking_demo(\n"
-            "    fast, pf.particle_filter_step, pf.init_particles, pf.estimate_pose,\n"
-            "    n_particles=100,\n"
-            ")\n"
-            "track"
-        ),
-        change="track.demo.time.value = 5",
+    "tracking": Demo(
         controls={
             "IntSliderModel": 2,
             "FloatSliderModel": 3,
@@ -186,12 +135,10 @@ DEMOS: dict[str, Demo] = {
 
 # The kernel's own record of the last frame of each demo, to check that what reached the
 # frontend is byte for byte what the demo drew (read after everything else ran).
-FINGERPRINTS = """\
+FINGERPRINTS = f"""\
 import hashlib, json
-print(json.dumps({name: hashlib.sha256(box.demo.last_png).hexdigest() for name, box in {
-    "drive_demo": drive, "bresenham_explorer": bres, "mapping_player": player,
-    "motion_clouds": clouds, "resampling_wheel_demo": wheel, "tracking_demo": track,
-}.items()}))
+print(json.dumps({{name: hashlib.sha256(globals()[name + "_box"].demo.last_png).hexdigest()
+                  for name in {list(DEMOS)!r}}}))
 """
 
 
@@ -211,16 +158,6 @@ def children_tree(state: dict[str, dict[str, Any]], model_id: str) -> dict[str, 
     return found
 
 
-def png_images(outputs: list[dict[str, Any]]) -> list[bytes]:
-    """The PNG images among notebook outputs (``display_data`` / ``execute_result``)."""
-    return [
-        base64.b64decode(out["data"]["image/png"])
-        for out in outputs
-        if out.get("output_type") in ("display_data", "execute_result")
-        and "image/png" in out.get("data", {})
-    ]
-
-
 def png_size(png: bytes) -> tuple[int, int]:
     """Width and height from a PNG's IHDR chunk (the first chunk, by the PNG standard)."""
     assert png[:8] == PNG_SIGNATURE, f"not a PNG: starts with {png[:8]!r}"
@@ -237,17 +174,14 @@ def view_model_id(cell: Any) -> str:
 
 def build_kernel_notebook() -> nbformat.NotebookNode:
     """Setup, one cell per demo, one cell per change, the fingerprints."""
-    cells = [new_code_cell(SETUP)]
-    cells += [new_code_cell(d.make, metadata={"demo": name}) for name, d in DEMOS.items()]
-    cells += [new_code_cell(d.change, metadata={"change": name}) for name, d in DEMOS.items()]
-    cells.append(new_code_cell(FINGERPRINTS, metadata={"fingerprints": True}))
-    nb = new_notebook(cells=cells)
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3",
-        "language": "python",
-    }
-    return nb
+    return browser.notebook_of(
+        [
+            browser.SETUP,
+            *(new_code_cell(browser.demo_cell(n), metadata={"demo": n}) for n in DEMOS),
+            *(new_code_cell(browser.move_cell(n), metadata={"change": n}) for n in DEMOS),
+            new_code_cell(FINGERPRINTS, metadata={"fingerprints": True}),
+        ]
+    )
 
 
 @dataclass
@@ -339,8 +273,8 @@ def test_moving_a_control_puts_a_fresh_png_in_the_output(kernel_run: KernelRun, 
     demo = DEMOS[name]
     view_id = view_model_id(demo_cell(kernel_run, name))
     out_id, out_after = output_model(kernel_run.state, view_id)
-    before = png_images(kernel_run.before[name][out_id]["outputs"])
-    after = png_images(out_after["outputs"])
+    before = browser.png_images(kernel_run.before[name][out_id]["outputs"])
+    after = browser.png_images(out_after["outputs"])
     # one image at a time: a redraw replaces the frame (clear_output), it does not append
     assert len(before) == 1 and len(after) == 1
     for png in (before[0], after[0]):
@@ -361,7 +295,7 @@ def test_moving_a_control_puts_a_fresh_png_in_the_output(kernel_run: KernelRun, 
 
 
 # ----------------------------------------------------------------------------- layer 2: browser
-BROWSER_DEMOS = ("bresenham_explorer", "motion_clouds", "resampling_wheel_demo")
+BROWSER_DEMOS = ("bresenham_explorer", "motion_clouds", "resampling_wheel")
 REQUIRE_BROWSER = os.environ.get("LABKIT_REQUIRE_BROWSER") == "1"
 
 
@@ -384,7 +318,7 @@ def chromium() -> str:
 
 
 def build_browser_notebook() -> nbformat.NotebookNode:
-    return browser.notebook_of([SETUP] + [DEMOS[n].make for n in BROWSER_DEMOS])
+    return browser.notebook_of([browser.SETUP, *(browser.demo_cell(n) for n in BROWSER_DEMOS)])
 
 
 @pytest.fixture(scope="module")
@@ -451,7 +385,7 @@ def test_widgets_run_in_jupyterlab_in_chromium(chromium: str, lab: browser.Lab, 
             float_step = browser.press_and_time(page, clouds, handle, "ArrowRight")
             assert a1.locator(".widget-readout").inner_text().strip() == "0.055"
             # a button clicked with the mouse
-            wheel = 1 + BROWSER_DEMOS.index("resampling_wheel_demo")
+            wheel = 1 + BROWSER_DEMOS.index("resampling_wheel")
             button = (
                 page.locator(".jp-CodeCell").nth(wheel).get_by_role("button", name="spin again")
             )

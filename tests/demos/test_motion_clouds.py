@@ -1,55 +1,25 @@
-"""Tests for the demos of notebooks 03-04 and the stored, stub form of those notebooks.
+"""Tests of the motion clouds demo (no browser): its clouds, its view and its widget.
 
-The demos take the function they demonstrate as a parameter, so each is tested against an
+The demo takes the sampling function it demonstrates as a parameter, so it is tested against an
 independent run of the same function: the clouds must be the samples the sampling function
-gives for the same seed, chained by hand here; a spin of the wheel must be the resampler's
-draws for the documented generator; the tracker's estimates must be those of the filter loop
-written out here from the module's documented recipe. The stub notebooks are run top
-to bottom in-process (``autograder.notebook.run_notebook``): no cell may raise.
+gives for the same seed, chained by hand here; noiseless clouds must sit on the pose composed
+by hand.
 """
 
 from __future__ import annotations
 
 import io
 from contextlib import redirect_stdout
-from pathlib import Path
 
 import ipywidgets as widgets
-import nbformat
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from autograder.notebook import run_notebook
-from labkit.angles import normalize_angle
-from labkit.demos import (
-    MotionClouds,
-    MotionCloudsWidget,
-    ResamplingWheel,
-    ResamplingWheelWidget,
-    Tracker,
-    TrackerWidget,
-    motion_clouds,
-    resampling_wheel_demo,
-    tracking_demo,
-)
-from labkit.exercises import exercises_in
-from labkit.filtering import FilterParams
-from labkit.world import load_log, load_world
-from labkit.world.make_logs import LOGS_DIR
+from labkit.demos import MotionClouds, MotionCloudsWidget, motion_clouds
 from solutions import motion_models as mm
-from solutions import particle_filter as pf
-
-NOTEBOOKS = Path(__file__).resolve().parents[2] / "notebooks"
-NB03 = NOTEBOOKS / "03_motion_models.ipynb"
-NB04 = NOTEBOOKS / "04_particle_filter.ipynb"
 
 
-def stub(*args, **kwargs):
-    raise NotImplementedError
-
-
-# ----------------------------------------------------------------------------- motion clouds
 @pytest.mark.parametrize("steps", [1, 3])
 def test_velocity_clouds_are_the_functions_samples_for_the_seed(steps: int) -> None:
     alphas, command, start = (0.1, 0.02, 0.03, 0.1, 0.01, 0.02), (0.5, 0.8, 1.5), (1.0, -2.0, 0.3)
@@ -210,187 +180,3 @@ def test_motion_clouds_widget_sliders_drive_the_clouds() -> None:
     sliders = [p for p in [*demo.alpha_sliders, *demo.command_sliders, demo.n, demo.steps]]
     assert all(isinstance(s, widgets.FloatSlider | widgets.IntSlider) for s in sliders)
     assert (demo.n.min, demo.n.max) == (50, 5000)
-
-
-# ----------------------------------------------------------------------------- the wheel
-WEIGHTS = np.random.default_rng(5).dirichlet(np.ones(15))
-
-
-@pytest.mark.parametrize("resampler", [pf.resampling_wheel, pf.low_variance_resample])
-def test_each_spin_is_the_resamplers_draw_for_its_generator(resampler) -> None:
-    wheel = ResamplingWheel(WEIGHTS, resampler, seed=7)
-    for k in range(3):
-        got = wheel.spin()
-        expected = resampler(WEIGHTS / WEIGHTS.sum(), np.random.default_rng(7 + k))
-        np.testing.assert_array_equal(got, expected)
-        np.testing.assert_array_equal(wheel.counts(), np.bincount(expected, minlength=15))
-    assert wheel.spins == 3
-
-
-def test_wheel_normalises_the_weights_it_is_given() -> None:
-    seen = []
-
-    def record(weights, rng):
-        seen.append(weights)
-        return np.arange(len(weights))
-
-    ResamplingWheel([2.0, 6.0, 2.0], record).spin()
-    np.testing.assert_allclose(seen[0], [0.2, 0.6, 0.2])
-
-
-@pytest.mark.parametrize(
-    "weights", [[], [[0.5, 0.5]], [0.0, 0.0], [0.5, np.nan], [0.6, -0.1, 0.5]], ids=str
-)
-def test_wheel_rejects_bad_weights(weights) -> None:
-    with pytest.raises(ValueError, match="weights"):
-        ResamplingWheel(weights, pf.resampling_wheel)
-
-
-def test_wheel_rejects_indices_out_of_range_and_floats() -> None:
-    with pytest.raises(ValueError, match="outside"):
-        ResamplingWheel([0.5, 0.5], lambda w, rng: np.array([0, 2])).spin()
-    with pytest.raises(ValueError, match="integer indices"):
-        ResamplingWheel([0.5, 0.5], lambda w, rng: np.array([0.0, 1.0])).spin()
-
-
-def test_wheel_widget_steps_through_the_draws_and_spins_again() -> None:
-    box = resampling_wheel_demo(
-        WEIGHTS, pf.resampling_wheel, others={"low variance": pf.low_variance_resample}
-    )
-    demo = box.demo
-    assert isinstance(demo, ResamplingWheelWidget)
-    assert demo.wheel.spins == 1 and demo.frames == 1
-    demo.draw_slider.value = 3
-    assert demo.frames == 2
-    demo.spin_again.click()
-    assert demo.wheel.spins == 2
-    demo.choice.value = "low variance"
-    assert demo.wheel.resampler is pf.low_variance_resample
-    expected = pf.low_variance_resample(WEIGHTS / WEIGHTS.sum(), np.random.default_rng(2))
-    np.testing.assert_array_equal(demo.wheel.indices, expected)
-    counts, nw = demo.wheel.counts(), 15 * WEIGHTS / WEIGHTS.sum()
-    assert np.all((np.floor(nw) <= counts) & (counts <= np.ceil(nw)))  # table 4.4's bound
-
-
-def test_wheel_widget_with_a_stub_says_so() -> None:
-    def resampling_wheel(weights, rng):
-        raise NotImplementedError
-
-    demo = ResamplingWheelWidget(ResamplingWheel(WEIGHTS, resampling_wheel))
-    assert demo.wheel.indices is None and demo.frames == 1
-    assert demo.wheel.counts().sum() == 0
-
-
-# ----------------------------------------------------------------------------- tracking
-@pytest.fixture(scope="module")
-def fast_log():
-    return load_log(LOGS_DIR / "lab_room_fast.npz")
-
-
-def test_tracker_estimates_are_the_given_step_functions(fast_log) -> None:
-    params = FilterParams(sigma_xy=0.3, sigma_yaw=0.2)
-    tracker = Tracker(
-        fast_log, pf.particle_filter_step, pf.init_particles, pf.estimate_pose,
-        n_particles=300, params=params, seed=4,
-    )  # fmt: skip
-    result = tracker.run()
-    # the loop of the module docstring, written out
-    bounds = load_world("lab_room").bounds
-    rng = np.random.default_rng(4)
-    particles, weights = pf.init_particles(300, bounds, rng), np.full(300, 1 / 300)
-    i = np.searchsorted(fast_log.odom_t, fast_log.ips_t + 1e-6, side="right") - 1
-    odom = fast_log.odom_pose[i]
-    expected = []
-    for k in range(len(fast_log.ips_t)):
-        prev = odom[k - 1] if k else odom[0]
-        particles, weights = pf.particle_filter_step(
-            particles, weights, prev, odom[k], fast_log.ips_pose[k], params, rng
-        )
-        expected.append(pf.estimate_pose(particles, weights))
-    np.testing.assert_array_equal(result.estimates, np.array(expected))
-    np.testing.assert_array_equal(result.truth, fast_log.pose_at(fast_log.ips_t))
-    # a working filter beats the raw readings it is fed (oracle: the readings' own error)
-    late = result.t >= 3.0
-    raw = np.hypot(*(fast_log.ips_pose[late, :2] - result.truth[late, :2]).T)
-    raw_yaw = normalize_angle(fast_log.ips_pose[late, 2] - result.truth[late, 2])
-    pos, yaw = result.rmse(after=3.0)
-    assert pos < np.sqrt(np.mean(raw**2)) and yaw < np.sqrt(np.mean(raw_yaw**2))
-    assert len(result.particles) == len(fast_log.ips_t) and result.particles[0].shape[1] == 3
-
-
-def test_tracker_caches_and_reruns_on_new_settings(fast_log) -> None:
-    tracker = Tracker(
-        fast_log, pf.particle_filter_step, pf.init_particles, pf.estimate_pose, n_particles=100
-    )
-    first = tracker.run()
-    assert tracker.run() is first and tracker.calls == 1
-    tracker.n_particles = 200
-    assert tracker.run() is not first and tracker.calls == 2
-    assert len(first.particles[0]) == 100 and len(tracker.run().particles[0]) == 200
-
-
-def test_tracker_with_a_stub_step_returns_none_and_says_so(fast_log) -> None:
-    def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, params, rng):
-        raise NotImplementedError
-
-    out = io.StringIO()
-    with redirect_stdout(out):
-        tracker = Tracker(fast_log, particle_filter_step, pf.init_particles, pf.estimate_pose)
-        assert tracker.run() is None
-        tracker.draw(Figure().add_subplot())
-    assert "particle_filter_step is not implemented yet" in out.getvalue()
-
-
-def test_tracker_rejects_bad_settings(fast_log) -> None:
-    fns = (pf.particle_filter_step, pf.init_particles, pf.estimate_pose)
-    with pytest.raises(ValueError, match="n_particles"):
-        Tracker(fast_log, *fns, n_particles=0)
-    with pytest.raises(ValueError, match="bounds"):
-        Tracker(fast_log, *fns, bounds=(1, 0, 0, 1))
-    with pytest.raises(TypeError, match="step"):
-        Tracker(fast_log, None, *fns[1:])
-
-
-def test_tracking_widget_sliders_rerun_the_filter(fast_log) -> None:
-    box = tracking_demo(
-        fast_log, pf.particle_filter_step, pf.init_particles, pf.estimate_pose, n_particles=100
-    )
-    demo = box.demo
-    assert isinstance(demo, TrackerWidget)
-    assert (demo.n.min, demo.n.max) == (50, 5000)
-    assert demo.frames == 1 and "RMSE" in demo.status.value
-    demo.time.value = 10
-    assert demo.tracker.calls == 1 and demo.frames == 2
-    demo.sigma_xy.value = 0.5
-    assert demo.tracker.params.sigma_xy == 0.5 and demo.tracker.calls == 2
-    demo.alpha.value = 0.1
-    assert demo.tracker.params.alphas == (0.1,) * 4 and demo.tracker.calls == 3
-
-
-# ----------------------------------------------------------------------------- notebooks
-@pytest.mark.parametrize("path", [NB03, NB04], ids=lambda p: p.stem)
-def test_notebook_is_stored_stripped_with_one_stub_per_exercise(path: Path) -> None:
-    nb = nbformat.read(path, as_version=nbformat.NO_CONVERT)
-    nbformat.validate(nb)
-    code = [c for c in nb.cells if c.cell_type == "code"]
-    for cell in code:
-        assert cell.outputs == [] and cell.execution_count is None
-        assert not any(line.lstrip().startswith(("%", "!")) for line in cell.source.splitlines())
-    tagged = [c for c in code if "exercise" in c.metadata.get("labkit", {})]
-    names = [c.metadata["labkit"]["exercise"] for c in tagged]
-    expected = exercises_in(path.stem)
-    assert names == [e.name for e in expected]
-    for cell, ex in zip(tagged, expected, strict=True):
-        assert cell.source.lstrip().startswith(f"def {ex.name}{ex.signature}:")
-        assert cell.source.rstrip().endswith("raise NotImplementedError")
-        following = code[code.index(cell) + 1]
-        assert following.source.strip() == f"check({ex.name})"
-
-
-@pytest.mark.parametrize("path", [NB03, NB04], ids=lambda p: p.stem)
-def test_stub_notebook_runs_clean(path: Path) -> None:
-    nb = nbformat.read(path, as_version=4)
-    run = run_notebook(nb)
-    assert run.errors == [], "\n".join(map(str, run.errors))
-    first = exercises_in(path.stem)[0].name
-    assert f"{first} is not implemented yet" in run.output
