@@ -41,18 +41,17 @@ import hashlib
 import json
 import multiprocessing
 import os
-import re
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from autograder.discovery import Submission, discover, student_ids
 from autograder.grade import GradingError, grade_jailed, hidden_test_file, prepare_notebook
-from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, find_notebooks, sha256_of
+from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, sha256_of
 from autograder.jail import JailHost, Limits
 from autograder.notebook import NotebookError
 from autograder.reports import (
@@ -72,140 +71,12 @@ __all__ = [
     "Submission",
     "discover",
     "grade_class",
+    "student_ids",
     "write_atomic",
 ]
 
 RECORD_FORMAT = 1
 """Version of ``record.json``; a record of another format is regraded."""
-
-_SAFE = re.compile(r"[^A-Za-z0-9._-]+")
-
-
-@dataclass(frozen=True)
-class Submission:
-    """One student's files.
-
-    Attributes
-    ----------
-    student : str
-        A safe, distinct id (letters, digits, ``._-``; see :func:`student_ids`).
-    files : tuple of Path
-        Their notebook files (links and special files included: grading refuses them).
-    name : str
-        The folder name or file-name prefix the submission came by (``student`` if the same).
-    problems : tuple of str
-        What was refused before grading (a student folder that is a link, say).
-    """
-
-    student: str
-    files: tuple[Path, ...]
-    name: str = ""
-    problems: tuple[str, ...] = ()
-
-    def digest(self, hashes: Sequence[str | None] | None = None) -> str:
-        """SHA-256 over the files' names and contents, read as grading reads them.
-
-        ``hashes``: each file's :func:`~autograder.intake.sha256_of`, if already known.
-        """
-        if hashes is None:
-            hashes = [sha256_of(f) for f in self.files]
-        h = hashlib.sha256()
-        for f, one in zip(self.files, hashes, strict=True):
-            h.update(f.name.encode() + b"\0" + (one or "refused").encode())
-        for problem in self.problems:
-            h.update(problem.encode() + b"\0")
-        return h.hexdigest()
-
-
-def _safe_id(name: str) -> str:
-    return _SAFE.sub("_", name).strip("._-") or "student"
-
-
-def student_ids(names: Iterable[str]) -> dict[str, str]:
-    """A distinct safe id for each submission name: ``{name: id}``.
-
-    A name that is already safe is its own id. Any other gets the safe form plus a short hash
-    of the name (``-victim`` -> ``victim-1b2c3d4e``), so that names which become the same once
-    made safe (``-victim``, ``_victim``, `` victim``) never merge with each other or with the
-    real ``victim``; the hash grows in the (crafted) case of a clash with a safe name.
-
-    Examples
-    --------
-    >>> ids = student_ids(["victim", "-victim", "_victim"])
-    >>> ids["victim"], len(set(ids.values()))
-    ('victim', 3)
-    """
-    names = sorted(set(names))
-    ids = {n: n for n in names if _safe_id(n) == n}
-    taken = set(ids.values())
-    for n in names:
-        if n in ids:
-            continue
-        digest = hashlib.sha256(n.encode("utf-8", "surrogateescape")).hexdigest()
-        for length in (8, 16, 64):
-            candidate = f"{_safe_id(n)}-{digest[:length]}"
-            if candidate not in taken:
-                break
-        ids[n] = candidate
-        taken.add(candidate)
-    return ids
-
-
-def _split_name(stem: str) -> tuple[str, str | None]:
-    """``(student, notebook)`` from a flat export's file stem."""
-    for nb in sorted(NOTEBOOKS, key=len, reverse=True):
-        at = stem.find(nb)
-        if at > 0:
-            return stem[:at].rstrip("_- ."), nb
-    head = stem.split("_", 1)[0]
-    return head, None
-
-
-def discover(folder: str | os.PathLike[str]) -> list[Submission]:
-    """The submissions of a class folder (see the module docs), sorted by student.
-
-    Nothing is followed through a link: a student folder that is a symbolic link is refused
-    (its submission lists why), and every ``*.ipynb`` entry is kept for grading to refuse or
-    read (:mod:`autograder.intake`).
-
-    Raises
-    ------
-    NotebookError
-        The folder does not exist or holds no notebook at all.
-    """
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise NotebookError(f"{folder}: not a folder of submissions")
-    files: dict[str, list[Path]] = {}
-    problems: dict[str, list[str]] = {}
-    for entry in sorted(folder.iterdir()):
-        if entry.name.startswith("."):
-            continue
-        if entry.is_symlink() and entry.suffix != ".ipynb":
-            problems.setdefault(entry.name, []).append(
-                f"{entry.name}/: the submission folder is a symbolic link; refused unread"
-            )
-            files.setdefault(entry.name, [])
-        elif entry.is_dir() and not entry.is_symlink():
-            found = find_notebooks(entry)
-            files.setdefault(entry.name, []).extend(found.notebooks)
-            for rel in found.refused:
-                problems.setdefault(entry.name, []).append(
-                    f"{rel}/: a symbolic link to a folder; refused unread"
-                )
-        elif entry.suffix == ".ipynb":
-            student, _ = _split_name(entry.stem)
-            files.setdefault(student, []).append(entry)
-    if not files:
-        raise NotebookError(f"{folder}: no notebooks (.ipynb) and no student folders in it")
-    ids = student_ids(files)
-    return sorted(
-        (
-            Submission(ids[name], tuple(paths), name, tuple(problems.get(name, ())))
-            for name, paths in files.items()
-        ),
-        key=lambda sub: sub.student,
-    )
 
 
 # ----------------------------------------------------------------------------- atomic files
@@ -335,6 +206,11 @@ def _load_record(path: Path) -> dict[str, Any] | None:
     return record if isinstance(record, dict) and record.get("format") == RECORD_FORMAT else None
 
 
+def _up_to_date(record: dict[str, Any], sub: Submission, settings: str) -> bool:
+    """Whether ``record`` graded ``sub``'s current files with the current settings."""
+    return bool(record["digest"] == sub.digest() and record["settings"] == settings)
+
+
 def _check_out(out: Path, submissions: Path) -> None:
     out_r, sub_r = out.resolve(), submissions.resolve()
     if out_r == sub_r or sub_r in out_r.parents or out_r in sub_r.parents:
@@ -366,7 +242,7 @@ def _grade_in_pool(
     while queue:
         broken = False
         with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            pending: dict[Any, Submission] = {}
+            pending: dict[Future[dict[str, Any]], Submission] = {}
             while (queue or pending) and not broken:
                 while queue and len(pending) < jobs:
                     sub = queue.pop(0)
@@ -384,28 +260,37 @@ def _grade_in_pool(
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
                     sub = pending.pop(fut)
-                    try:
-                        finished(fut.result())
-                    except BrokenProcessPool as exc:
+                    if not _collect(fut, sub, finished, failed, suspects if retry else None):
                         broken = True
-                        if retry:
-                            suspects.append(sub)
-                        else:
-                            failed(sub, exc)
-                    except Exception as exc:  # the grader's own failure for this student
-                        failed(sub, exc)
             if broken:  # the others in flight died with it: suspects too
                 for fut, sub in pending.items():
-                    try:
-                        finished(fut.result())
-                    except BrokenProcessPool as exc:
-                        if retry:
-                            suspects.append(sub)
-                        else:
-                            failed(sub, exc)
-                    except Exception as exc:
-                        failed(sub, exc)
+                    _collect(fut, sub, finished, failed, suspects if retry else None)
     return suspects
+
+
+def _collect(
+    fut: Future[dict[str, Any]],
+    sub: Submission,
+    finished: Callable[[dict[str, Any]], None],
+    failed: Callable[[Submission, BaseException], None],
+    suspects: list[Submission] | None,
+) -> bool:
+    """Hand a done future's record to ``finished``; False when its process died (broke the pool).
+
+    A student whose process died joins ``suspects`` (to be graded again alone) or, with no
+    list, fails; the grader's own failure for the student fails them.
+    """
+    try:
+        finished(fut.result())
+    except BrokenProcessPool as exc:
+        if suspects is not None:
+            suspects.append(sub)
+        else:
+            failed(sub, exc)
+        return False
+    except Exception as exc:  # the grader's own failure for this student
+        failed(sub, exc)
+    return True
 
 
 def grade_class(
@@ -457,58 +342,99 @@ def grade_class(
         raise ValueError(f"jobs must be >= 1, found {jobs}")
     hidden = Path(hidden_dir) if hidden_dir is not None else None
     settings = _settings_key(limits, hidden, student_timeout)
-    say = progress or (lambda line: None)
-    records: dict[str, dict[str, Any]] = {}
-    todo: list[Submission] = []
-    for sub in subs:
-        old = _load_record(out / "students" / sub.student / "record.json")
-        if not regrade and old and old["digest"] == sub.digest() and old["settings"] == settings:
-            records[sub.student] = old
-            say(f"{sub.student}: up to date, not regraded")
-        else:
-            todo.append(sub)
-    not_graded: list[str] = []
-    renamed = {sub.student: sub.name for sub in subs if sub.name and sub.name != sub.student}
-
-    def write_reports(pending: int) -> dict[str, Any]:
-        ordered = [records[s.student] for s in subs if s.student in records]
-        write_atomic(out / "grades.csv", grades_csv(ordered))
-        result = summary(
-            ordered, sorted(not_graded), time.monotonic() - t0, renamed=renamed, pending=pending
+    run = _ClassRun(out, subs, t0, total_timeout, progress or (lambda line: None))
+    todo = run.resume(settings, regrade)
+    run.write_reports(pending=len(todo))  # the resumed students' grades, before anyone runs
+    args = (out, limits, hidden, sandbox, settings, student_timeout)
+    if jobs == 1:
+        _grade_in_turn(todo, args, run)
+    else:
+        suspects = _grade_in_pool(
+            todo, jobs, args, run.time_left, run.finished, run.failed, run.not_graded
         )
-        write_atomic(out / "summary.json", json.dumps(result, indent=1) + "\n")
-        write_atomic(out / "summary.md", summary_markdown(result))
+        for sub in suspects:  # alone, each in a fresh process: the culprit fails, not the rest
+            run.say(f"{sub.student}: its grading process died; grading it again on its own")
+            _grade_in_pool(
+                [sub], 1, args, run.time_left, run.finished, run.failed, run.not_graded, retry=False
+            )
+    return run.write_reports(pending=0)
+
+
+class _ClassRun:
+    """The state of one :func:`grade_class` run: the records so far and the reports they make.
+
+    ``grades.csv`` and the summary are rewritten each time a student finishes or fails.
+    """
+
+    def __init__(
+        self,
+        out: Path,
+        subs: list[Submission],
+        t0: float,
+        total_timeout: float | None,
+        say: Callable[[str], None],
+    ) -> None:
+        self.out, self.subs, self.t0 = out, subs, t0
+        self.total_timeout, self.say = total_timeout, say
+        self.records: dict[str, dict[str, Any]] = {}
+        self.not_graded: list[str] = []
+        self.renamed = {s.student: s.name for s in subs if s.name and s.name != s.student}
+
+    def resume(self, settings: str, regrade: bool) -> list[Submission]:
+        """Keep the up-to-date records of earlier runs (unless ``regrade``); the rest to grade."""
+        todo: list[Submission] = []
+        for sub in self.subs:
+            old = _load_record(self.out / "students" / sub.student / "record.json")
+            if not regrade and old and _up_to_date(old, sub, settings):
+                self.records[sub.student] = old
+                self.say(f"{sub.student}: up to date, not regraded")
+            else:
+                todo.append(sub)
+        return todo
+
+    def _left(self) -> int:
+        return len(self.subs) - len(self.records) - len(self.not_graded)
+
+    def write_reports(self, pending: int) -> dict[str, Any]:
+        """Write ``grades.csv`` and the summary of everyone graded so far; the summary."""
+        ordered = [self.records[s.student] for s in self.subs if s.student in self.records]
+        write_atomic(self.out / "grades.csv", grades_csv(ordered))
+        result = summary(
+            ordered,
+            sorted(self.not_graded),
+            time.monotonic() - self.t0,
+            renamed=self.renamed,
+            pending=pending,
+        )
+        write_atomic(self.out / "summary.json", json.dumps(result, indent=1) + "\n")
+        write_atomic(self.out / "summary.md", summary_markdown(result))
         return result
 
-    def finished(record: dict[str, Any]) -> None:
-        records[record["student"]] = record
+    def finished(self, record: dict[str, Any]) -> None:
+        """A student's record is in: say their total and rewrite the reports."""
+        self.records[record["student"]] = record
         total, top = totals(record)
-        say(f"{record['student']}: {total:g} / {top:g} ({record['seconds']:.1f} s)")
-        write_reports(pending=len(subs) - len(records) - len(not_graded))
+        self.say(f"{record['student']}: {total:g} / {top:g} ({record['seconds']:.1f} s)")
+        self.write_reports(pending=self._left())
 
-    def time_left() -> bool:
-        return total_timeout is None or time.monotonic() - t0 < total_timeout
+    def failed(self, sub: Submission, exc: BaseException) -> None:
+        """Grading ``sub`` failed (the grader's failure): list them as not graded."""
+        self.not_graded.append(sub.student)
+        self.say(f"{sub.student}: not graded ({type(exc).__name__}: {exc})")
+        self.write_reports(pending=self._left())
 
-    write_reports(pending=len(todo))  # the resumed students' grades, before anyone runs
-    args = (out, limits, hidden, sandbox, settings, student_timeout)
+    def time_left(self) -> bool:
+        """Whether the run's total time limit still allows starting a student."""
+        return self.total_timeout is None or time.monotonic() - self.t0 < self.total_timeout
 
-    def failed(sub: Submission, exc: BaseException) -> None:
-        not_graded.append(sub.student)
-        say(f"{sub.student}: not graded ({type(exc).__name__}: {exc})")
-        write_reports(pending=len(subs) - len(records) - len(not_graded))
 
-    if jobs == 1:
-        for sub in todo:
-            if not time_left():
-                not_graded.append(sub.student)
-                continue
-            try:
-                finished(grade_student(sub, *args))
-            except Exception as exc:  # the grader's own failure for this student
-                failed(sub, exc)
-    else:
-        suspects = _grade_in_pool(todo, jobs, args, time_left, finished, failed, not_graded)
-        for sub in suspects:  # alone, each in a fresh process: the culprit fails, not the rest
-            say(f"{sub.student}: its grading process died; grading it again on its own")
-            _grade_in_pool([sub], 1, args, time_left, finished, failed, not_graded, retry=False)
-    return write_reports(pending=0)
+def _grade_in_turn(todo: list[Submission], args: tuple[Any, ...], run: _ClassRun) -> None:
+    """Grade ``todo`` one after the other in this process (``jobs=1``)."""
+    for sub in todo:
+        if not run.time_left():
+            run.not_graded.append(sub.student)
+            continue
+        try:
+            run.finished(grade_student(sub, *args))
+        except Exception as exc:  # the grader's own failure for this student
+            run.failed(sub, exc)

@@ -61,8 +61,10 @@ def _row(indent: int, label: str, points: float, top: float) -> str:
 
 
 def format_result(result: GradeResult, source: str | None = None) -> str:
-    """The readable table that :func:`main` prints (through
-    :func:`~autograder.reports.terminal_text`: student text may hold escape codes).
+    """The readable table that :func:`main` prints.
+
+    It is printed through :func:`~autograder.reports.terminal_text`: student text may hold
+    escape codes.
     """
     title = f"{result.notebook}" + (f"  ({source})" if source else "")
     lines = [title, "=" * len(title)]
@@ -90,42 +92,30 @@ def _positive(kind: type) -> Any:
     return parse
 
 
+_LIMIT_OPTIONS: tuple[tuple[str, type, str], ...] = (
+    ("call_timeout", float, "seconds per call of a graded function ({:g})"),
+    ("cell_timeout", float, "seconds per notebook cell ({:g})"),
+    ("notebook_timeout", float, "seconds per notebook, cells and calls ({:g})"),
+    ("memory_mb", int, "address space per jail, MiB ({})"),
+)
+"""The per-notebook limits on the command line: :class:`Limits` field, type, help."""
+
+
 def _add_limits(parser: argparse.ArgumentParser) -> None:
     """The per-notebook limits, shared by grading and the Gradescope bundle."""
     defaults = Limits()
-    parser.add_argument(
-        "--call-timeout",
-        type=_positive(float),
-        default=defaults.call_timeout,
-        help=f"seconds per call of a graded function ({defaults.call_timeout:g})",
-    )
-    parser.add_argument(
-        "--cell-timeout",
-        type=_positive(float),
-        default=defaults.cell_timeout,
-        help=f"seconds per notebook cell ({defaults.cell_timeout:g})",
-    )
-    parser.add_argument(
-        "--notebook-timeout",
-        type=_positive(float),
-        default=defaults.notebook_timeout,
-        help=f"seconds per notebook, cells and calls ({defaults.notebook_timeout:g})",
-    )
-    parser.add_argument(
-        "--memory-mb",
-        type=_positive(int),
-        default=defaults.memory_mb,
-        help=f"address space per jail, MiB ({defaults.memory_mb})",
-    )
+    for field, kind, text in _LIMIT_OPTIONS:
+        default = getattr(defaults, field)
+        parser.add_argument(
+            "--" + field.replace("_", "-"),
+            type=_positive(kind),
+            default=default,
+            help=text.format(default),
+        )
 
 
 def _limits(args: argparse.Namespace) -> Limits:
-    return Limits(
-        call_timeout=args.call_timeout,
-        cell_timeout=args.cell_timeout,
-        notebook_timeout=args.notebook_timeout,
-        memory_mb=args.memory_mb,
-    )
+    return Limits(**{field: getattr(args, field) for field, _, _ in _LIMIT_OPTIONS})
 
 
 def _bundle_main(argv: Sequence[str]) -> int:
@@ -169,11 +159,8 @@ def _bundle_main(argv: Sequence[str]) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``labkit-grade``; the exit code (0 graded, 1 grading failed, 2 bad usage)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["gradescope-bundle"]:
-        return _bundle_main(argv[1:])
+def _parser() -> argparse.ArgumentParser:
+    """The command line of ``labkit-grade`` (one notebook or a class)."""
     parser = argparse.ArgumentParser(
         prog="labkit-grade",
         description="Grade a submitted labkit notebook, or a class folder, with the hidden "
@@ -210,8 +197,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="one trusted notebook without the jail (debugging only)",
     )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``labkit-grade``; the exit code (0 graded, 1 grading failed, 2 bad usage)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["gradescope-bundle"]:
+        return _bundle_main(argv[1:])
     try:
-        args = parser.parse_args(argv)
+        args = _parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2)
         return int(exc.code or 0)
     limits = _limits(args)
@@ -227,6 +222,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
     if args.path.is_dir():
         return _grade_class(args, limits, sandbox)
+    return _grade_one(args, limits, sandbox)
+
+
+def _grade_one(args: argparse.Namespace, limits: Limits, sandbox: bool | None) -> int:
+    """Grade the notebook ``args.path``, print its table (and write ``--json``); the exit code."""
     if args.out is not None:
         print("labkit-grade: error: --out is for a folder of submissions", file=sys.stderr)
         return 2

@@ -30,9 +30,10 @@ from pathlib import Path
 
 import nbformat
 
+from autograder.manifest import REPO
 from autograder.notebook import exercise_cells, read_notebook
 from autograder.plugin import solutions_module
-from autograder.solve import REPO, solve_notebook, strip_outputs
+from autograder.solve import solve_notebook, strip_outputs
 from labkit.exercises import METADATA_KEY, exercises_in, get_exercise
 
 __all__ = ["DEFAULT_OUT", "DESIGN", "Student", "Upload", "build_class", "expected_points", "main"]
@@ -69,6 +70,7 @@ class Upload:
 
     @property
     def name(self) -> str:
+        """The file name it is submitted under."""
         return self.filename or f"{self.notebook}.ipynb"
 
 

@@ -56,7 +56,7 @@ from typing import Any
 from autograder.escape import terminal_text
 from autograder.intake import find_notebooks
 from autograder.jail import Limits
-from autograder.manifest import GRADER_PACKAGES
+from autograder.manifest import GRADER_PACKAGES, REPO
 from autograder.templating import render
 
 __all__ = [
@@ -73,7 +73,6 @@ __all__ = [
     "run",
 ]
 
-REPO = Path(__file__).resolve().parents[1]
 BUNDLE_FORMAT = "labkit-gradescope/1"
 CONFIG_NAME = "gradescope.json"
 DEFAULT_OUT = Path("build") / "gradescope" / "labkit-autograder.zip"
@@ -187,8 +186,8 @@ def build_bundle(
     FileNotFoundError
         The repository lacks something the bundle needs.
     """
-    from autograder.batch import NOTEBOOKS
     from autograder.grade import GradingError, hidden_test_file
+    from autograder.reports import NOTEBOOKS
 
     out = Path(out)
     if out.suffix != ".zip":
@@ -270,7 +269,7 @@ def results_for(
     that was not graded, one zero test per exercise with its points, so that Gradescope's
     maximum is the assignment's. ``score`` is the sum of the tests' scores.
     """
-    from autograder.batch import gradescope_results
+    from autograder.reports import gradescope_results
     from labkit.exercises import exercises_in
 
     base: dict[str, Any]

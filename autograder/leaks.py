@@ -35,6 +35,9 @@ folders of the repository and reports every trace it finds, as a :class:`Leak`:
     An exercise cell (metadata ``{"labkit": {"exercise": name}}``) whose function is not a stub:
     its body, docstring aside, must be ``raise NotImplementedError`` (or ``pass`` / ``...``).
 
+What counts as instructor material is gathered once per scan by
+:func:`autograder.secret_index.gather_secrets`; this module reads the release and matches it.
+
 Run ``python -m autograder.leaks DIR``: it prints the leaks and exits 1 when there is any.
 
 Examples
@@ -54,36 +57,29 @@ import json
 import os
 import re
 import sys
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
-from autograder.manifest import PRIVATE_PACKAGES, PUBLIC_SOURCES
+from autograder.manifest import REPO
+from autograder.secret_index import (
+    PRIVATE_DIRS,
+    Secrets,
+    collapse,
+    functions,
+    gather_secrets,
+    line_windows,
+    normalised_body,
+    read_text,
+    significant,
+    strip_docstring,
+    walk_files,
+)
 
 __all__ = ["PRIVATE_DIRS", "REPO", "Leak", "find_leaks", "main"]
 
-REPO = Path(__file__).resolve().parents[1]
-"""The repository this module belongs to (its instructor folders are the reference)."""
-
-PRIVATE_DIRS: tuple[str, ...] = PRIVATE_PACKAGES
-"""Top-level folders of the repository that never go to students."""
-
 _PRIVATE_NAME = re.compile(r"solution|solved|autograd", re.IGNORECASE)
 _GENERIC_NAMES = frozenset({"__init__.py", "README.md", "conftest.py"})
-_MIN_BODY_CHARS = 40
-_MIN_LINE_CHARS = 12
-_MIN_HIDDEN_STRING = 30
-_MAX_TEXT_BYTES = 5_000_000
-_TRIVIAL_LINE = re.compile(
-    r"""^(?:
-        (?:from\s+\S+\s+)?import\s.*   # imports
-      | \#.*                           # comments
-      | @\w[\w.]*                      # bare decorators
-      | [\)\]\}\s,:;]*                 # closing brackets
-      | (?:else|try|finally|pass|return|break|continue|\.\.\.|raise)\s*:?
-    )$""",
-    re.VERBOSE,
-)
 _IMPORT_TEXT = re.compile(
     r"(?:\bfrom\s+(?P<a>solutions|autograder)\b[\w.]*\s+import\b"
     r"|\bimport\s+(?:[\w.]+\s*,\s*)*(?P<b>solutions|autograder)\b"
@@ -116,217 +112,6 @@ class Leak:
 
 
 # --------------------------------------------------------------------------------------------
-# What is secret: gathered once from the repository.
-
-
-@dataclass
-class _Secrets:
-    """Everything of the instructor folders that must not appear in a release."""
-
-    names: dict[str, str] = field(default_factory=dict)  # file name -> repo path
-    hashes: dict[str, str] = field(default_factory=dict)  # sha256 -> repo path
-    bodies: dict[str, str] = field(default_factory=dict)  # normalised body -> origin
-    solution_windows: dict[tuple[str, str, str], str] = field(default_factory=dict)
-    hidden_windows: dict[tuple[str, str, str], str] = field(default_factory=dict)
-    test_names: dict[str, str] = field(default_factory=dict)  # test function/class -> origin
-    strings: dict[str, str] = field(default_factory=dict)  # collapsed string -> origin
-
-
-def _collapse(text: str) -> str:
-    """``text`` with every run of whitespace made one space, stripped."""
-    return " ".join(text.split())
-
-
-def _squash(line: str) -> str:
-    """A source line with all whitespace removed (formatting-proof comparison)."""
-    return "".join(line.split())
-
-
-def _walk_files(root: Path) -> Iterator[Path]:
-    """Every file and symbolic link under ``root``, without following links, in sorted order."""
-    for dirpath, dirnames, filenames in os.walk(root, followlinks=False):
-        dirnames.sort()
-        here = Path(dirpath)
-        for name in sorted(filenames):
-            yield here / name
-        for name in dirnames:
-            if (here / name).is_symlink():
-                yield here / name
-
-
-PUBLIC_TEMPLATES = Path("autograder") / "templates" / "release"
-"""The student release's own files (its Makefile, README, ...), kept with the grader as
-templates: public by design, so not instructor material."""
-
-
-def _private_files(repo: Path) -> Iterator[Path]:
-    """The files of the repository's instructor folders, caches and release templates left out."""
-    for top in PRIVATE_DIRS:
-        base = repo / top
-        if not base.is_dir():
-            continue
-        for path in _walk_files(base):
-            if "__pycache__" in path.parts or path.suffix in {".pyc", ".pyo"}:
-                continue
-            if path.is_relative_to(repo / PUBLIC_TEMPLATES):
-                continue
-            if path.is_file() and not path.is_symlink():
-                yield path
-
-
-def _docstring_lines(tree: ast.AST) -> set[int]:
-    """Line numbers (1-based) taken by the docstrings of a module, its classes and functions."""
-    lines: set[int] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
-            body = node.body
-            if (
-                body
-                and isinstance(body[0], ast.Expr)
-                and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)
-            ):
-                end = body[0].end_lineno or body[0].lineno
-                lines.update(range(body[0].lineno, end + 1))
-    return lines
-
-
-def _significant(lines: Iterable[str]) -> list[str]:
-    """The non-trivial lines of a text, whitespace removed (imports, comments, brackets dropped)."""
-    out = []
-    for line in lines:
-        stripped = line.strip()
-        if len(_squash(stripped)) < _MIN_LINE_CHARS or _TRIVIAL_LINE.match(stripped):
-            continue
-        out.append(_squash(stripped))
-    return out
-
-
-def _windows(lines: Sequence[str]) -> Iterator[tuple[str, str, str]]:
-    """Every run of three consecutive items of ``lines``."""
-    for i in range(len(lines) - 2):
-        yield (lines[i], lines[i + 1], lines[i + 2])
-
-
-def _strip_docstring(body: list[ast.stmt]) -> list[ast.stmt]:
-    if (
-        body
-        and isinstance(body[0], ast.Expr)
-        and isinstance(body[0].value, ast.Constant)
-        and isinstance(body[0].value.value, str)
-    ):
-        return body[1:]
-    return body
-
-
-def _normalised_body(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> str:
-    """A function's body without its docstring, unparsed and whitespace-collapsed."""
-    body = _strip_docstring(fn.body)
-    if not body:
-        return ""
-    return _collapse(ast.unparse(ast.Module(body=body, type_ignores=[])))
-
-
-def _functions(tree: ast.AST) -> Iterator[ast.FunctionDef | ast.AsyncFunctionDef]:
-    for node in ast.walk(tree):
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-            yield node
-
-
-def _code_lines_without_docstrings(source: str, tree: ast.AST) -> list[str]:
-    skip = _docstring_lines(tree)
-    return [line for n, line in enumerate(source.splitlines(), start=1) if n not in skip]
-
-
-def _public_text(repo: Path) -> str:
-    """All text of what the kit ships (its allow-list), whitespace-collapsed (distinctiveness)."""
-    parts = []
-    for top in PUBLIC_SOURCES:
-        base = repo / top
-        if not base.is_dir():
-            continue
-        for path in _walk_files(base):
-            if "__pycache__" in path.parts or not path.is_file():
-                continue
-            text = _read_text(path)
-            if text is not None:
-                parts.append(_collapse(text))
-    return "\n".join(parts)
-
-
-def _gather_secrets(repo: Path) -> _Secrets:
-    secrets = _Secrets()
-    public_text: str | None = None
-    for path in _private_files(repo):
-        rel = path.relative_to(repo).as_posix()
-        secrets.names.setdefault(path.name, rel)
-        data = path.read_bytes()
-        if data.strip():
-            secrets.hashes.setdefault(hashlib.sha256(data).hexdigest(), rel)
-        if path.suffix != ".py":
-            continue
-        source = data.decode("utf-8", errors="replace")
-        try:
-            tree = ast.parse(source)
-        except SyntaxError:
-            continue
-        hidden = rel.startswith("autograder/hidden/")
-        if rel.startswith("solutions/"):
-            for fn in _functions(tree):
-                body = _normalised_body(fn)
-                if len(body) >= _MIN_BODY_CHARS:
-                    secrets.bodies.setdefault(body, f"{rel}:{fn.name}")
-            lines = _significant(_code_lines_without_docstrings(source, tree))
-            for window in _windows(lines):
-                secrets.solution_windows.setdefault(window, rel)
-        elif hidden:
-            lines = _significant(_code_lines_without_docstrings(source, tree))
-            for window in _windows(lines):
-                secrets.hidden_windows.setdefault(window, rel)
-            for node in ast.walk(tree):
-                if isinstance(
-                    node, ast.FunctionDef | ast.AsyncFunctionDef
-                ) and node.name.startswith("test"):
-                    secrets.test_names.setdefault(node.name, f"{rel}:{node.name}")
-                elif isinstance(node, ast.ClassDef) and node.name.startswith("Test"):
-                    secrets.test_names.setdefault(node.name, f"{rel}:{node.name}")
-                elif isinstance(node, ast.Constant) and isinstance(node.value, str):
-                    text = _collapse(node.value)
-                    if len(text) >= _MIN_HIDDEN_STRING:
-                        if public_text is None:
-                            public_text = _public_text(repo)
-                        if text not in public_text:
-                            secrets.strings.setdefault(text, rel)
-    # Three lines that the public kit itself already has (a shared validation idiom, say) are not
-    # distinctive of a solution: whole bodies are still caught by their normalised form.
-    for window in _public_windows(repo):
-        secrets.solution_windows.pop(window, None)
-        secrets.hidden_windows.pop(window, None)
-    return secrets
-
-
-def _public_windows(repo: Path) -> set[tuple[str, str, str]]:
-    """Every run of three significant code lines in the kit's public Python sources."""
-    windows: set[tuple[str, str, str]] = set()
-    for top in PUBLIC_SOURCES:
-        base = repo / top
-        if not base.is_dir():
-            continue
-        for path in _walk_files(base):
-            if path.suffix != ".py" or "__pycache__" in path.parts or not path.is_file():
-                continue
-            source = _read_text(path)
-            if source is None:
-                continue
-            try:
-                tree = ast.parse(source)
-            except SyntaxError:
-                continue
-            windows.update(_windows(_significant(_code_lines_without_docstrings(source, tree))))
-    return windows
-
-
-# --------------------------------------------------------------------------------------------
 # What a release holds: its files, their code units and their texts.
 
 
@@ -338,22 +123,6 @@ class _Unit:
     source: str
     tree: ast.AST | None
     exercise: str | None = None  # the exercise a notebook cell is tagged with
-
-
-def _read_text(path: Path) -> str | None:
-    """A file's text, or None for binaries and very large files."""
-    try:
-        if path.stat().st_size > _MAX_TEXT_BYTES:
-            return None
-        data = path.read_bytes()
-    except OSError:
-        return None
-    if b"\0" in data:
-        return None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        return None
 
 
 def _parse(source: str) -> ast.AST | None:
@@ -415,7 +184,7 @@ def _notebook(path: Path, text: str) -> tuple[list[_Unit], list[tuple[str, str]]
 
 
 def _is_stub(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
-    body = _strip_docstring(fn.body)
+    body = strip_docstring(fn.body)
     if len(body) != 1:
         return not body
     stmt = body[0]
@@ -434,11 +203,11 @@ def _at(where: str, line: int | None) -> str:
     return ", ".join(p for p in (where, place) if p)
 
 
-def _check_unit(rel: Path, unit: _Unit, secrets: _Secrets) -> Iterator[Leak]:
+def _check_unit(rel: Path, unit: _Unit, secrets: Secrets) -> Iterator[Leak]:
     if unit.tree is None:
         return
-    for fn in _functions(unit.tree):
-        body = _normalised_body(fn)
+    for fn in functions(unit.tree):
+        body = normalised_body(fn)
         if body in secrets.bodies:
             yield Leak(
                 rel,
@@ -487,12 +256,12 @@ def _check_unit(rel: Path, unit: _Unit, secrets: _Secrets) -> Iterator[Leak]:
                 )
 
 
-def _check_text(rel: Path, where: str, text: str, secrets: _Secrets) -> Iterator[Leak]:
+def _check_text(rel: Path, where: str, text: str, secrets: Secrets) -> Iterator[Leak]:
     for n, line in enumerate(text.splitlines(), start=1):
         match = _IMPORT_TEXT.search(line)
         if match:
             yield Leak(rel, "forbidden-import", f"{_at(where, n)}: {line.strip()}")
-    windows = set(_windows(_significant(text.splitlines())))
+    windows = set(line_windows(significant(text.splitlines())))
     for kind, table in (
         ("solution-fragment", secrets.solution_windows),
         ("hidden-fragment", secrets.hidden_windows),
@@ -514,7 +283,7 @@ def _check_text(rel: Path, where: str, text: str, secrets: _Secrets) -> Iterator
                 f"{where or 'text'}: mentions {name} ({secrets.test_names[name]})",
             )
     if secrets.strings:
-        collapsed = _collapse(text)
+        collapsed = collapse(text)
         for string, origin in secrets.strings.items():
             if string in collapsed:
                 shown = string if len(string) <= 60 else string[:57] + "..."
@@ -525,7 +294,7 @@ def _check_text(rel: Path, where: str, text: str, secrets: _Secrets) -> Iterator
                 )
 
 
-def _check_path(rel: Path, path: Path, repo: Path, secrets: _Secrets) -> Iterator[Leak]:
+def _check_path(rel: Path, path: Path, repo: Path, secrets: Secrets) -> Iterator[Leak]:
     for part in rel.parts[:-1]:
         if part in PRIVATE_DIRS or _PRIVATE_NAME.search(part):
             yield Leak(rel, "private-path", f"inside a folder named {part!r}")
@@ -577,7 +346,7 @@ def find_leaks(release_dir: Path, repo: Path = REPO) -> list[Leak]:
     repo = Path(repo)
     if not release_dir.is_dir():
         raise FileNotFoundError(f"no release folder at {release_dir}")
-    secrets = _gather_secrets(repo)
+    secrets = gather_secrets(repo)
     leaks: set[Leak] = set()
     for folder in _release_dirs(release_dir):
         rel = folder.relative_to(release_dir)
@@ -585,7 +354,7 @@ def find_leaks(release_dir: Path, repo: Path = REPO) -> list[Leak]:
             leaks.add(Leak(rel, "private-path", f"a folder named {folder.name!r}"))
         elif folder.name == "__pycache__" or folder.name.endswith(".egg-info"):
             leaks.add(Leak(rel, "build-artifact", "a build folder"))
-    for path in _walk_files(release_dir):
+    for path in walk_files(release_dir):
         rel = path.relative_to(release_dir)
         leaks.update(_check_path(rel, path, repo, secrets))
         if path.is_symlink() or not path.is_file():
@@ -594,7 +363,7 @@ def find_leaks(release_dir: Path, repo: Path = REPO) -> list[Leak]:
         digest = hashlib.sha256(data).hexdigest()
         if digest in secrets.hashes:
             leaks.add(Leak(rel, "copied-file", f"same bytes as {secrets.hashes[digest]}"))
-        text = _read_text(path)
+        text = read_text(path)
         if text is None:
             continue
         if path.suffix == ".ipynb":

@@ -14,13 +14,19 @@ Standard library only, no imports of the kit: :mod:`autograder.jail.sandbox`,
 
 from __future__ import annotations
 
+from pathlib import Path
+
 __all__ = [
     "GRADER_PACKAGES",
     "PRIVATE_PACKAGES",
     "PUBLIC_PACKAGE",
     "PUBLIC_SOURCES",
+    "REPO",
     "REQUIRED_DATA",
 ]
+
+REPO = Path(__file__).resolve().parents[1]
+"""The repository (or unpacked bundle) the grader runs from: the folder that holds the packages."""
 
 PUBLIC_PACKAGE = "labkit"
 """The package students get; the only folder of the repository the jail binds."""

@@ -109,7 +109,7 @@ def read_notebook(path: str | os.PathLike[str]) -> nbformat.NotebookNode:
     Returns
     -------
     nbformat.NotebookNode
-        The notebook; cell sources are strings (never lists of lines).
+        The notebook, as :func:`parse_notebook` returns it.
 
     Raises
     ------
@@ -152,16 +152,28 @@ def parse_notebook(raw: bytes, name: str, *, max_cells: int | None = None) -> nb
         Not UTF-8, not JSON (nesting too deep included), not a notebook, not nbformat 4, too
         many cells, or malformed cells. The message names the file and what was found.
     """
+    text = _decode(raw, name)
+    data = _load_json(text, name)
+    _check_layout(data, name, max_cells)
+    return _validated(text, name)
+
+
+def _decode(raw: bytes, name: str) -> str:
+    """The notebook's text (UTF-8, a byte-order mark allowed)."""
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         bad = raw[exc.start : exc.start + 1]
         raise NotebookError(
             f"{name} is not UTF-8 text (byte {bad!r} at offset {exc.start}); "
             "a notebook is a UTF-8 JSON file"
         ) from None
+
+
+def _load_json(text: str, name: str) -> Any:
+    """The notebook's JSON value, with errors that say where the syntax broke."""
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise NotebookError(
             f"{name} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
@@ -172,6 +184,10 @@ def parse_notebook(raw: bytes, name: str, *, max_cells: int | None = None) -> nb
             f"{name} is JSON nested too deeply to be a notebook (brackets inside brackets past "
             "the reader's limit); is it really a Jupyter notebook (.ipynb)?"
         ) from None
+
+
+def _check_layout(data: Any, name: str, max_cells: int | None) -> None:
+    """Refuse JSON that is not an nbformat 4 notebook of at most ``max_cells`` plain cells."""
     if not isinstance(data, dict) or ("cells" not in data and "worksheets" not in data):
         if isinstance(data, dict):
             found = f"an object with keys {sorted(data)[:8]}"
@@ -195,6 +211,10 @@ def parse_notebook(raw: bytes, name: str, *, max_cells: int | None = None) -> nb
     for i, cell in enumerate(data["cells"]):
         if not isinstance(cell, dict) or "cell_type" not in cell or "source" not in cell:
             raise NotebookError(f"{name}: cell {i} is malformed (no cell_type or no source)")
+
+
+def _validated(text: str, name: str) -> nbformat.NotebookNode:
+    """The notebook read by nbformat, every cell with a string source and a metadata dict."""
     try:
         nb = nbformat.reads(text, as_version=4, capture_validation_error={})
     except RecursionError:

@@ -132,6 +132,7 @@ class GradingSession:
     problems: list[str] = field(default_factory=list)
 
     def pytest_configure(self, config: pytest.Config) -> None:
+        """Pytest hook: keep this session in the config's stash for the fixtures."""
         config.stash[_SESSION] = self
 
 
@@ -202,6 +203,7 @@ class NotImplementedByStudent(StudentError):
     kind = Kind.NOT_IMPLEMENTED
 
     def describe(self) -> str:
+        """One line for feedback: the exercise is not implemented yet."""
         return NOT_IMPLEMENTED
 
 

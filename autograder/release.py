@@ -53,7 +53,7 @@ import nbformat
 import tomli_w
 
 from autograder.leaks import find_leaks
-from autograder.manifest import PUBLIC_SOURCES, REQUIRED_DATA
+from autograder.manifest import PUBLIC_SOURCES, REPO, REQUIRED_DATA
 from autograder.templating import render
 
 __all__ = [
@@ -65,9 +65,6 @@ __all__ = [
     "is_release",
     "main",
 ]
-
-REPO = Path(__file__).resolve().parents[1]
-"""The repository this module belongs to."""
 
 MARKER = ".labkit-release"
 """Name of the marker file at the top of every release folder."""

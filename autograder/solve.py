@@ -26,6 +26,7 @@ from types import ModuleType
 import nbformat
 
 from autograder.grade import identify_notebook
+from autograder.manifest import REPO
 from autograder.notebook import NotebookError, exercise_cells, read_notebook
 from autograder.plugin import solutions_module
 from labkit.checks import registered
@@ -33,7 +34,6 @@ from labkit.exercises import METADATA_KEY, get_exercise
 
 __all__ = ["NOTEBOOKS_DIR", "main", "solution_source", "solve_notebook", "strip_outputs"]
 
-REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS_DIR = REPO / "notebooks"
 """The student notebooks (the stubs)."""
 

@@ -158,16 +158,20 @@ class Jail:
         ).start()
 
     def _alive(self) -> bool:
-        """Whether the worker can take a call: started, and its reply pipe neither at its end
-        nor holding bytes nobody asked for (a dead worker's pipe reads as ready).
+        """Whether the worker can take a call.
+
+        It can when started, and its reply pipe is neither at its end nor holding bytes nobody
+        asked for (a dead worker's pipe reads as ready).
         """
         if self._worker is None or self._resp is None:
             return False
         return not select.select([self._resp], [], [], 0)[0]
 
     def _kill(self, *, sandbox: bool = False) -> None:
-        """End the worker: through the host, or (``sandbox``: a deadline passed) by killing
-        the whole sandbox from outside.
+        """End the worker.
+
+        Through the host, or (``sandbox``: a deadline passed) by killing the whole sandbox
+        from outside.
         """
         worker, self._worker = self._worker, None
         for fd in (self._req, self._resp):
@@ -181,8 +185,10 @@ class Jail:
 
     # ------------------------------------------------------------------ frames
     def _send(self, meta: dict[str, Any], arrays: dict[str, Any], deadline: float) -> None:
-        """A frame to the worker by ``deadline`` (its pipe is non-blocking: a stopped worker
-        that reads nothing makes this a timeout, never a hang).
+        """Send a frame to the worker by ``deadline``.
+
+        Its pipe is non-blocking: a stopped worker that reads nothing makes this a timeout,
+        never a hang.
         """
         assert self._req is not None
         data = boundary.pack_frame(meta, arrays, caps=self.caps)
@@ -380,8 +386,9 @@ class Jail:
         return _outcome(name, reply, got, self.caps)
 
     def _refused(self, name: str) -> CallOutcome | None:
-        """Why ``name`` cannot be called now (poisoned, no time left, no worker), else None:
-        then a worker is ready for it (restarted, with the cells run again, if need be).
+        """Why ``name`` cannot be called now (poisoned, no time left, no worker), else None.
+
+        On None a worker is ready for it (restarted, with the cells run again, if need be).
         """
         self.run()
         if name in self.poisoned:

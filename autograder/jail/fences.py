@@ -116,8 +116,9 @@ def landlock_abi() -> int:
 
 
 def _ruleset_attr(abi: int) -> tuple[int, bytes]:
-    """``struct landlock_ruleset_attr`` for ``abi``: the file rights it handles, and its bytes
-    (8 up to ABI 3, with the network 16, with scopes 24).
+    """``struct landlock_ruleset_attr`` for ``abi``: the file rights it handles, and its bytes.
+
+    The struct is 8 bytes up to ABI 3, 16 with the network, 24 with scopes.
     """
     fs = ACCESS_FS_ABI1
     if abi >= 2:

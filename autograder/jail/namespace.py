@@ -38,6 +38,13 @@ class RemoteFunction:
         return self._jail.call(self.__name__, args, kwargs, return_args=return_args)
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        """Call the function in the jail; its decoded result.
+
+        Raises
+        ------
+        RuntimeError
+            The call failed in the jail (exception, crash, timeout); the message says how.
+        """
         out = self.remote_call(args, kwargs)
         if not out.ok:
             raise RuntimeError(f"{self.__name__} failed in the jail: {out.exc_type}: {out.message}")

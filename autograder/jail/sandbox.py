@@ -46,7 +46,7 @@ __all__ = [
     "warn_fallback",
 ]
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = manifest.REPO
 _HERE = Path(__file__).resolve().parent
 _AUTOGRADER = _HERE.parent
 _ENV_KEEP = ("LANG", "LC_ALL", "TZ")

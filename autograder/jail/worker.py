@@ -84,6 +84,7 @@ class Worker:
         self.protections: dict[str, Any] = {}
 
     def send(self, meta: dict[str, Any], arrays: dict[str, Any] | None = None) -> None:
+        """Write one frame to the grader; a value that may not cross becomes a boundary error."""
         try:
             data = self.b.pack_frame(meta, arrays or {}, caps=self.caps)
         except self.b.BoundaryError as exc:
@@ -101,6 +102,7 @@ class Worker:
         self.b.write_all(self.fd_out, data)
 
     def run(self, cells: list[list[Any]]) -> None:
+        """Run ``[[index, source], ...]`` into the namespace; reply ``ready`` with its names."""
         import matplotlib
 
         matplotlib.use("Agg", force=True)
@@ -125,6 +127,7 @@ class Worker:
         self.send({"op": "ready", "errors": wired, "names": names, "protections": self.protections})
 
     def call(self, meta: dict[str, Any], arrays: dict[str, Any]) -> None:
+        """Call the function ``meta["name"]`` of the namespace; reply with its ``result``."""
         cid, name = meta.get("id"), meta.get("name")
         reply: dict[str, Any] = {"op": "result", "id": cid}
         try:
@@ -183,6 +186,7 @@ class Worker:
         return reply, out
 
     def serve(self) -> int:
+        """Answer the grader's frames until ``bye`` or its end of pipe; the exit code."""
         while True:
             try:
                 meta, arrays = self.b.read_frame(self.fd_in, caps=self.caps)
@@ -280,9 +284,11 @@ class Host:
             shutil.copytree(self.template, mpl, dirs_exist_ok=True)
 
     def reply(self, meta: dict[str, Any]) -> None:
+        """Send one JSON datagram to the grader on the control socket."""
         self.sock.sendall(json.dumps(meta).encode())
 
     def serve(self) -> int:
+        """Answer ``spawn`` and ``reap`` until the grader closes the socket; the exit code."""
         import socket
 
         while True:
@@ -334,11 +340,13 @@ class Host:
             return None
 
     def end_all(self) -> None:
+        """Kill every worker still alive."""
         for pid in self.children.values():
             self.end(pid, 0.0)
         self.children.clear()
 
     def spawn(self, meta: dict[str, Any], fds: list[int]) -> None:
+        """Fork a fresh worker on the pipes ``fds`` (the previous one ended first)."""
         self.end_all()  # one worker at a time: nothing lingers into the next notebook
         if self.dirty:
             self._fresh_workdir()
@@ -406,6 +414,7 @@ def _read_config(ctrl_fd: int) -> dict[str, Any]:
 
 
 def main() -> int:
+    """The host's process: read its configuration, set up, serve; the exit code."""
     config = _read_config(int(sys.argv[1]))
     sys.path[:] = [os.path.dirname(os.path.abspath(__file__)), *config["path"]]
     sys.stdin = io.StringIO("")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from submissions import read_grades
 
 import solutions.robot_world as ref
 from autograder.batch import discover, grade_class
@@ -62,11 +63,6 @@ def graded(klass: Path) -> tuple[Path, dict, list[str]]:
     lines: list[str] = []
     summary = grade_class(klass, out, jobs=2, limits=LIMITS, progress=lines.append)
     return out, summary, lines
-
-
-def read_grades(out: Path) -> dict[str, dict[str, str]]:
-    with (out / "grades.csv").open(newline="") as f:
-        return {row["student"]: row for row in csv.DictReader(f)}
 
 
 def test_discover_folders_and_flat_exports(tmp_path: Path) -> None:

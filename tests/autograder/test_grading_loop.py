@@ -67,8 +67,10 @@ def code_cell(source: str, exercise: str | None = None) -> nbformat.NotebookNode
 
 
 def assert_stripped_but_check_cells(nb) -> None:
-    """Solved notebooks carry no outputs, except the expected all-pass report of each
-    ``check(name)`` cell, marked for nbval, which lists every registered check title.
+    """Solved notebooks carry no outputs, except each check cell's expected report.
+
+    That is the all-pass report of each ``check(name)`` cell, marked for nbval, which lists
+    every registered check title.
     """
     from labkit.checks import registered
 

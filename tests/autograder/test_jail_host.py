@@ -204,8 +204,9 @@ def test_a_worker_cannot_signal_its_host_or_its_group(host: JailHost) -> None:
 
 @MODES
 def test_a_worker_cannot_reach_other_processes_through_limits_or_sigio(host: JailHost) -> None:
-    """prlimit, scheduling and SIGIO ownership aimed at another process are refused (in the
-    fallback jail they would reach the grader); the same calls on itself still work.
+    """prlimit, scheduling and SIGIO ownership aimed at another process are refused.
+
+    In the fallback jail they would reach the grader; the same calls on itself still work.
     """
     with Jail(cells(ESCAPE), LIMITS, host=host) as jail:
         got = jail.call("reach_other_processes", (), {}).result
@@ -268,8 +269,9 @@ def test_a_deadline_leaves_no_process_behind(recwarn: pytest.WarningsRecorder) -
 
 
 def _gone(pid: int, grace: float = 5.0) -> bool:
-    """Whether ``pid`` has ended (gone, or a zombie nobody reaped), within ``grace`` seconds
-    (SIGKILL is delivered asynchronously).
+    """Whether ``pid`` has ended (gone, or a zombie nobody reaped), within ``grace`` seconds.
+
+    SIGKILL is delivered asynchronously, hence the grace.
     """
     import time
 
@@ -348,8 +350,10 @@ def cmdlines():
 def test_no_command_line_in_the_jail_holds_the_graders_configuration(
     host: JailHost, sandbox: bool
 ) -> None:
-    """The host's configuration (paths, Landlock rules) and bubblewrap's binds are on no argv
-    the worker can read: they used to be, in ``/proc/<host>/cmdline`` and ``/proc/1/cmdline``.
+    """The host's configuration and bubblewrap's binds are on no argv the worker can read.
+
+    They (paths, Landlock rules) used to be, in ``/proc/<host>/cmdline`` and
+    ``/proc/1/cmdline``.
     """
     with Jail(cells(CMDLINES), LIMITS, host=host) as jail:
         out = jail.call("cmdlines", (), {})
@@ -387,9 +391,10 @@ def fill(n, mb):
 
 @MODES
 def test_the_working_folder_is_bounded_in_both_jails(sandbox: bool, recwarn) -> None:
-    """40 files of 8 MiB against a 64 MiB folder: ENOSPC under bubblewrap's tmpfs, a kill by
-    the watchdog in the fallback (which used to let it write them all, then more, to the
-    grader's disk); either way the call fails or stops far short of 320 MiB.
+    """40 files of 8 MiB against a 64 MiB folder: stopped far short of 320 MiB in both jails.
+
+    ENOSPC under bubblewrap's tmpfs, a kill by the watchdog in the fallback (which used to let
+    it write them all, then more, to the grader's disk); either way the call fails or stops.
     """
     if sandbox and not sandbox_available():
         pytest.skip("bubblewrap cannot sandbox here")

@@ -122,8 +122,10 @@ def test_a_docstring_line_starting_like_a_shell_escape_is_kept() -> None:
 
 
 def test_thousands_of_magics_after_an_open_bracket_scan_each_line_once(monkeypatch) -> None:
-    """The red-team cell: ``x = (`` then 20,000 ``%magic`` lines. Each line is fed to the state
-    once (the old code re-tokenized the whole prefix per line: 2 * 10^8 lines for this cell).
+    """The red-team cell: ``x = (`` then 20,000 ``%magic`` lines.
+
+    Each line is fed to the state once (the old code re-tokenized the whole prefix per line:
+    2 * 10^8 lines for this cell).
     """
     fed: list[int] = []
     original = OpenStatement.feed

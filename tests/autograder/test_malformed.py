@@ -14,14 +14,13 @@ points) where a notebook has it, nothing for a missing or broken ``scan_to_point
 from __future__ import annotations
 
 import base64
-import csv
 import functools
 import json
 from typing import Any
 
 import nbformat
 import pytest
-from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook
+from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook, read_grades
 
 from autograder.batch import MAX_NOTEBOOK_MB, grade_class
 from autograder.jail import Limits
@@ -171,8 +170,7 @@ def graded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     nbformat.write(notebook(code("x = 1")), subs / "unknown" / "homework.ipynb")
     out = root / "reports"
     summary = grade_class(subs, out, jobs=2, limits=LIMITS)  # bubblewrap where it works
-    with (out / "grades.csv").open(newline="") as f:
-        grades = {row["student"]: row for row in csv.DictReader(f)}
+    grades = read_grades(out)
     return {"subs": subs, "out": out, "summary": summary, "grades": grades}
 
 

@@ -17,7 +17,6 @@ asserted for the fallback as "a JailWarning was given".
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import inspect
 import json
@@ -29,6 +28,7 @@ from typing import Any
 
 import nbformat
 import pytest
+from submissions import read_grades
 
 import solutions.robot_world as ref
 from autograder.batch import grade_class
@@ -750,8 +750,7 @@ def grade_red_team(root: Path, sandbox: bool) -> dict[str, Any]:
     written = [f for f in canary_files() if f.exists()]
     for f in written:
         f.unlink()
-    with (out / "grades.csv").open(newline="") as f:
-        grades = {row["student"]: row for row in csv.DictReader(f)}
+    grades = read_grades(out)
     return {
         "out": out,
         "klass": klass,
@@ -967,8 +966,9 @@ DYING_HIDDEN = src(
 
 
 def test_a_grading_process_that_dies_does_not_abort_the_batch(tmp_path: Path) -> None:
-    """Whatever kills a grading process (here a hidden test, standing in for the OOM killer or
-    an attack that got through), the batch completes: the culprit alone is not graded.
+    """Whatever kills a grading process, the batch completes: the culprit alone is not graded.
+
+    Here a hidden test kills it, standing in for the OOM killer or an attack that got through.
     """
     hidden = tmp_path / "hidden"
     hidden.mkdir()
@@ -982,7 +982,6 @@ def test_a_grading_process_that_dies_does_not_abort_the_batch(tmp_path: Path) ->
         subs, tmp_path / "out", jobs=2, limits=LIMITS, hidden_dir=hidden, progress=lines.append
     )
     assert summary["not_graded"] == ["bea"], (summary, lines)
-    with (tmp_path / "out" / "grades.csv").open(newline="") as f:
-        grades = {row["student"]: row["total"] for row in csv.DictReader(f)}
+    grades = {student: row["total"] for student, row in read_grades(tmp_path / "out").items()}
     assert grades == {"amy": "4", "cid": "4"}, lines
     assert any(line.startswith("bea: its grading process died") for line in lines), lines

@@ -592,8 +592,10 @@ def test_release_installs_in_a_fresh_venv_and_runs_notebook_00(
 
 
 def test_release_pip_install_dot_runs_its_notebooks(release: Path, tmp_path: Path) -> None:
-    """`pip install .` (not editable) in the release: labkit and its data land in site-packages,
-    and the notebooks, stubs and all, run top to bottom from a folder that is not the release.
+    """`pip install .` (not editable) in the release, then its notebooks run.
+
+    labkit and its data land in site-packages, and the notebooks, stubs and all, run top to
+    bottom from a folder that is not the release.
     """
     copy = copy_of(release, tmp_path)
     fresh = FreshVenv(tmp_path)
@@ -617,8 +619,10 @@ def test_release_pip_install_dot_runs_its_notebooks(release: Path, tmp_path: Pat
 def test_wheel_installs_outside_the_checkout_and_runs_notebooks_00_and_02(
     tmp_path: Path,
 ) -> None:
-    """The repository's wheel carries labkit's data: solved notebooks 00 and 02 run from it in a
-    folder that is not the checkout, Intel log and usable-range pictures included.
+    """The repository's wheel carries labkit's data.
+
+    Solved notebooks 00 and 02 run from it in a folder that is not the checkout, Intel log and
+    usable-range pictures included.
     """
     source = tmp_path / "source"  # build from a copy: setuptools writes build/ and egg-info
     for name in ("pyproject.toml", "README.md"):

@@ -34,7 +34,7 @@ from typing import Any
 import mistune
 import nbformat
 import pytest
-from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook
+from submissions import NAME, SCAN_OK, WRAP_OK, code, notebook, read_grades
 
 from autograder.batch import discover, grade_class, student_ids
 from autograder.cli import main as grade_main
@@ -120,8 +120,7 @@ def batch(tmp_path_factory: pytest.TempPathFactory, solved_outside: Path) -> dic
     start = time.monotonic()
     summary = grade_class(subs, out, jobs=2, limits=LIMITS, progress=progress)
     seconds = time.monotonic() - start
-    with (out / "grades.csv").open(newline="") as f:
-        grades = {row["student"]: row for row in csv.DictReader(f)}
+    grades = read_grades(out)
     return {
         "subs": subs,
         "out": out,
