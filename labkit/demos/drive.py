@@ -325,6 +325,6 @@ def drive_demo(
     -------
     ipywidgets.VBox
         Display it (make it the last expression of a cell). The :class:`DriveDemo` behind it is
-        its ``demo`` attribute.
+        its ``demo`` attribute, the :class:`DriveSession` driven is ``demo.session``.
     """
     return DriveDemo(DriveSession(world, seed=seed, laser=laser)).boxed()

@@ -414,7 +414,8 @@ def motion_clouds(
     Returns
     -------
     ipywidgets.VBox
-        Display it. The :class:`MotionCloudsWidget` behind it is its ``demo`` attribute.
+        Display it. The :class:`MotionCloudsWidget` behind it is its ``demo`` attribute,
+        ``demo.clouds`` the :class:`MotionClouds` drawn (``demo.clouds.clouds()``: the poses).
     """
     clouds = MotionClouds(fn, kind, alphas, command, n=n, steps=steps, seed=seed)
     return MotionCloudsWidget(clouds).boxed()

@@ -340,7 +340,8 @@ def resampling_wheel_demo(
     Returns
     -------
     ipywidgets.VBox
-        Display it. The :class:`ResamplingWheelWidget` behind it is its ``demo`` attribute.
+        Display it. The :class:`ResamplingWheelWidget` behind it is its ``demo`` attribute;
+        ``demo.wheel.indices`` are the latest spin's draws.
     """
     name = getattr(resampler, "__name__", "resampler")
     options = {name: resampler, **(dict(others) if others else {})}

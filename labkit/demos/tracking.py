@@ -450,7 +450,8 @@ def tracking_demo(
     Returns
     -------
     ipywidgets.VBox
-        Display it. The :class:`TrackerWidget` behind it is its ``demo`` attribute.
+        Display it. Its ``demo`` attribute is the :class:`TrackerWidget` behind it, and
+        ``demo.tracker.run()`` the filter's run (estimates, errors, time per step).
     """
     tracker = Tracker(log, step, init, estimate, n_particles=n_particles, params=params, seed=seed)
     return TrackerWidget(tracker).boxed()

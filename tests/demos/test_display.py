@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import io
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ClassVar
 
 import ipywidgets
 import numpy as np
@@ -249,3 +249,67 @@ def test_rgba_png_is_the_pixels_without_alpha() -> None:
     png = display.rgba_png(rgba)
     assert png.startswith(PNG_SIGNATURE)
     np.testing.assert_array_equal(pixels(png), rgba[:, :, :3])
+
+
+class Line:
+    """A toy model: a line it draws on any axes, with limits it refuses to make empty."""
+
+    def __init__(self) -> None:
+        self.width, self.static_calls = 2.0, 0
+
+    def set_width(self, width: float) -> None:
+        if width <= 0:
+            raise ValueError(f"width must be > 0, found {width}")
+        self.width = width
+
+    def draw_static(self, ax: Any) -> None:
+        self.static_calls += 1
+        ax.set(xlim=(0, 10), ylim=(0, 1), xlabel="x [m]")
+
+    def draw_state(self, ax: Any) -> None:
+        ax.plot([0, self.width], [0.5, 0.5])
+
+
+class LineWidget(display.FigureWidget):
+    """The widget of a :class:`Line`: the default background, on axes placed by margins."""
+
+    margins: ClassVar[dict[str, float]] = {"left": 0.2, "right": 0.9, "bottom": 0.25, "top": 0.8}
+
+    def __init__(self, line: Line, *, status: bool = True) -> None:
+        super().__init__(figsize=(3, 2), dpi=60, status=status, model=line)
+        self.layout()
+        self.redraw()
+
+    def draw_frame(self) -> str:
+        self.model.draw_state(self.figure.axes[0])
+        return f"width {self.model.width}"
+
+
+def test_the_default_background_is_the_models_static_part_on_axes_placed_by_the_margins() -> None:
+    line = Line()
+    demo = LineWidget(line)
+    (ax,) = demo.figure.axes
+    assert line.static_calls == 1 and ax.get_xlabel() == "x [m]" and ax.get_xlim() == (0, 10)
+    x0, y0, x1, y1 = ax.get_position().extents  # figure fractions, as subplots_adjust has them
+    assert (x0, y0, x1, y1) == pytest.approx((0.2, 0.25, 0.9, 0.8))
+    np.testing.assert_array_equal(pixels(demo.last_png), full_draw(demo.figure))
+    assert display.FigureWidget(figsize=(2, 2)).figure.axes == []  # no model: nothing drawn
+
+
+def test_apply_redraws_after_a_change_and_shows_a_refused_one_on_the_status_line() -> None:
+    demo = LineWidget(Line())
+    demo.apply(lambda: demo.model.set_width(5.0))
+    assert demo.frames == 2 and demo.status.value == "width 5.0"
+    demo.apply(lambda: demo.model.set_width(-1.0))
+    assert demo.frames == 2 and demo.status.value == "error: width must be > 0, found -1.0"
+    assert demo.model.width == 5.0
+    silent = LineWidget(Line(), status=False)  # no status line to show it on: it propagates
+    with pytest.raises(ValueError, match="width must be > 0"):
+        silent.apply(lambda: silent.model.set_width(0.0))
+
+
+def test_boxed_is_the_widget_with_the_demo_attached() -> None:
+    demo = LineWidget(Line())
+    box = demo.boxed()
+    assert isinstance(box, ipywidgets.VBox) and box is demo.widget and box.demo is demo
+    assert list(box.children) == [demo.status, demo.output]
