@@ -4,7 +4,8 @@ Each demo keeps its logic in a plain Python class that runs and tests without a 
 draws itself on any axes: ``draw_static`` what stays, ``draw_state`` what moves, ``draw``
 both), and wraps it in a thin widget layer: a :class:`~labkit.demos.display.FigureWidget`
 that keeps one figure, draws the static part once as a background and each frame only what
-changed (a redraw in tens of milliseconds). The demos of the exercises take the function to
+changed (a redraw in tens of milliseconds), with sliders made one way
+(:func:`~labkit.demos.controls.slider`). The demos of the exercises take the function to
 demonstrate as a parameter: the student's own, or the reference in a lecture.
 
 * :mod:`~labkit.demos.drive`: teleoperate the simulated robot with sliders and buttons
