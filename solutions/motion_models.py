@@ -111,8 +111,9 @@ def _common_turns(angle: FloatArray) -> float | None:
 
 
 def _wrap_float(a: float) -> float:
-    """:func:`_wrap` of one Python float, with :mod:`math` (numpy costs ~1 us per operation on
-    a scalar; this is called twice per motion step).
+    """:func:`_wrap` of one Python float, with :mod:`math`.
+
+    Numpy costs ~1 us per operation on a scalar; this is called twice per motion step.
     """
     if not math.isfinite(a):  # two finite headings beyond 1e307 rad whose difference overflows
         raise ValueError(
@@ -127,17 +128,24 @@ def _wrap_float(a: float) -> float:
     return wrapped
 
 
+def _float_array(value: ArrayLike, fn: str, name: str, what: str) -> FloatArray:
+    """``value`` as a float64 array (itself when it is one already), or a ValueError.
+
+    The error names the function ``fn``, the argument ``name``, ``what`` it must be and what was
+    found. Every validator of this module and of :mod:`solutions.particle_filter` starts here.
+    """
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{fn}: {name} must be {what}, found {value!r} ({exc})") from None
+
+
 def _poses(poses: ArrayLike, fn: str, name: str = "poses") -> FloatArray:
     """Validated float64 poses of shape (3,) or (N, 3), N >= 1, all finite.
 
     Not a copy when ``poses`` is already a float64 array: the callers never modify it.
     """
-    try:
-        p = np.asarray(poses, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{fn}: {name} must be an array of floats, found {poses!r} ({exc})"
-        ) from None
+    p = _float_array(poses, fn, name, "an array of floats")
     if p.ndim not in (1, 2) or p.shape[-1] != 3:
         raise ValueError(f"{fn}: {name} must have shape (3,) or (N, 3), found {p.shape}")
     if p.shape[0] == 0 and p.ndim == 2:
@@ -149,12 +157,7 @@ def _poses(poses: ArrayLike, fn: str, name: str = "poses") -> FloatArray:
 
 def _odom_pose(pose: ArrayLike, fn: str, name: str) -> FloatArray:
     """Validated odometry pose, shape (3,), finite."""
-    try:
-        p = np.array(pose, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{fn}: {name} must be a pose (x, y, theta), found {pose!r} ({exc})"
-        ) from None
+    p = _float_array(pose, fn, name, "a pose (x, y, theta)")
     if p.shape != (3,):
         raise ValueError(f"{fn}: {name} must be one pose of shape (3,), found shape {p.shape}")
     if not np.isfinite(p).all():
@@ -163,22 +166,16 @@ def _odom_pose(pose: ArrayLike, fn: str, name: str) -> FloatArray:
 
 
 def _alphas(alphas: ArrayLike, n: int, fn: str) -> FloatArray:
-    try:
-        a = np.array(alphas, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{fn}: alphas must be {n} numbers >= 0, found {alphas!r} ({exc})"
-        ) from None
+    """Validated alphas: ``n`` finite numbers ``>= 0``."""
+    a = _float_array(alphas, fn, "alphas", f"{n} numbers >= 0")
     if a.shape != (n,) or not all(math.isfinite(v) and v >= 0 for v in a.tolist()):
         raise ValueError(f"{fn}: alphas must be {n} finite numbers >= 0, found {alphas!r}")
     return a
 
 
 def _finite_array(value: ArrayLike, fn: str, name: str) -> FloatArray:
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{fn}: {name} must be a number, found {value!r} ({exc})") from None
+    """Validated finite number(s)."""
+    a = _float_array(value, fn, name, "a number")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{fn}: {name} must be finite, found {value!r}")
     return a
@@ -195,7 +192,8 @@ def _dt(dt: float, fn: str) -> float:
 def _arc(
     p: FloatArray, v: ArrayLike, omega: ArrayLike, dt: float, extra_turn: ArrayLike = 0.0
 ) -> FloatArray:
-    """Exact arc motion of validated poses ``p`` (..., 3) with broadcastable ``v``, ``omega``;
+    """Exact arc motion of validated poses ``p`` (..., 3) with broadcastable ``v``, ``omega``.
+
     ``extra_turn`` (rad) is added to the final heading.
     """
     x, y, theta = p[..., 0], p[..., 1], p[..., 2]

@@ -588,10 +588,11 @@ def test_intel_map_has_thin_connected_walls() -> None:
 
 
 def test_intel_map_with_a_usable_range_touches_nothing_beyond_it() -> None:
-    """On the Intel log, with a usable range of 15 m no cell farther than that from every scan
-    pose changes (plus two cells: a Bresenham cell lies within half a cell of the beam, and the
-    beam starts from the robot's cell, not its position); without it, thousands do (the no-return
-    readings traced to 80 m).
+    """On the Intel log, a usable range of 15 m leaves every cell beyond it unchanged.
+
+    No cell farther than 15 m from every scan pose changes (plus two cells: a Bresenham cell lies
+    within half a cell of the beam, and the beam starts from the robot's cell, not its position);
+    without it, thousands do (the no-return readings traced to 80 m).
     """
     from scipy.spatial import cKDTree
 
