@@ -1,7 +1,10 @@
 """Angle helpers used inside the kit.
 
 The kit wraps every angle it produces to ``[-pi, pi)``. Students write their own ``wrap_angle``
-in notebook 00; this module is the kit's internal copy, used by the simulator and the readers.
+in notebook 00; this module is the kit's internal copy, used by the simulator and the readers:
+:func:`normalize_angle` for arrays, :func:`normalize_angle_scalar` for one float (bit for bit the
+same), and :func:`normalize_angle_stable` for data read from files, which leaves angles already in
+range untouched.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["normalize_angle", "normalize_angle_scalar"]
+__all__ = ["normalize_angle", "normalize_angle_scalar", "normalize_angle_stable"]
 
 
 def normalize_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -68,3 +71,34 @@ def normalize_angle_scalar(angle: float) -> float:
     angle = float(angle)  # a numpy float32 would otherwise be wrapped in float32
     wrapped = (angle + math.pi) % (2.0 * math.pi) - math.pi
     return wrapped - 2.0 * math.pi if wrapped >= math.pi else wrapped
+
+
+def normalize_angle_stable(angle: ArrayLike) -> NDArray[np.float64]:
+    """:func:`normalize_angle`, leaving angles already in ``[-pi, pi)`` bit-for-bit unchanged.
+
+    ``np.mod(a + pi, 2 pi) - pi`` can change the last bits of an angle that needed no wrapping;
+    a reader that stores a recorded theta should keep it exactly as recorded when it is in range.
+
+    Parameters
+    ----------
+    angle : array_like of float
+        Angles in radians, any shape.
+
+    Returns
+    -------
+    ndarray of float64
+        Same shape as ``angle``: each value in ``[-pi, pi)``, the input itself where it already
+        was.
+
+    Examples
+    --------
+    >>> normalize_angle_stable([0.1, np.pi, -np.pi, 3 * np.pi / 2]).round(4).tolist()
+    [0.1, -3.1416, -3.1416, -1.5708]
+    >>> float(normalize_angle_stable(np.nextafter(-np.pi, -4.0))) < np.pi
+    True
+    >>> bool(normalize_angle_stable(0.3) == 0.3), bool(normalize_angle(0.3) == 0.3)
+    (True, False)
+    """
+    a = np.asarray(angle, dtype=np.float64)
+    inside = (a >= -np.pi) & (a < np.pi)
+    return np.where(inside, a, normalize_angle(a))

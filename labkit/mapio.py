@@ -51,12 +51,12 @@ import json
 import math
 import os
 import re
-import uuid
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from labkit.atomic import write_atomic
 from labkit.grid import GridSpec
 
 __all__ = [
@@ -150,20 +150,6 @@ def _stem_paths(stem_path: str | os.PathLike[str]) -> tuple[Path, Path]:
     if not stem.name:
         raise ValueError(f"save_map_server: stem_path needs a file name, found {str(stem_path)!r}")
     return stem.parent / f"{stem.name}.pgm", stem.parent / f"{stem.name}.yaml"
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _pixel_values(
@@ -263,7 +249,8 @@ def save_map_server(
     pgm_path, yaml_path = _stem_paths(stem_path)
     height, width = p.shape
     header = f"P5\n# labkit map, resolution {grid.resolution!r} m/cell\n{width} {height}\n255\n"
-    _write_atomic(pgm_path, header.encode("ascii") + np.flipud(pixels).tobytes())
+    image = header.encode("ascii") + np.flipud(pixels).tobytes()
+    write_atomic(pgm_path, lambda f: f.write(image))
     text = (
         f"image: {_yaml_string(pgm_path.name)}\n"
         f"resolution: {grid.resolution!r}\n"
@@ -273,7 +260,7 @@ def save_map_server(
         f"free_thresh: {float(free_thresh)!r}\n"
         "mode: trinary\n"
     )
-    _write_atomic(yaml_path, text.encode("utf-8"))
+    write_atomic(yaml_path, lambda f: f.write(text.encode("utf-8")))
     return pgm_path, yaml_path
 
 

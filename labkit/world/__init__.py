@@ -8,11 +8,23 @@ Typical use::
     sim = Simulator("office", rng=np.random.default_rng(0))
     log = sim.run(WallFollower("left"), duration=30.0)   # a RunLog
 
-Modules: :mod:`~labkit.world.worlds` (world files), :mod:`~labkit.world.raster` (ground truth),
-:mod:`~labkit.world.robot` (limits), :mod:`~labkit.world.sim` (physics and recording),
-:mod:`~labkit.world.sensors` (laser, odometry, IPS), :mod:`~labkit.world.raycast`,
-:mod:`~labkit.world.controllers`, :mod:`~labkit.world.log` (``.npz`` runs),
-:mod:`~labkit.world.carmen` (real CARMEN logs), :mod:`~labkit.world.make_logs`.
+Modules, one part each; three of them gather their parts under the name they are imported by:
+
+* worlds (:mod:`~labkit.world.worlds` gathers them): :mod:`~labkit.world.world_file` (the file
+  schema, loading and checking), :mod:`~labkit.world.world_layout` (solids that fit together),
+  :mod:`~labkit.world.world_model` (the :class:`World` type), :mod:`~labkit.world.solids`,
+  :mod:`~labkit.world.catalogue` (shipped worlds by name), :mod:`~labkit.world.geometry`,
+  :mod:`~labkit.world.raster` (ground-truth grids);
+* sensors (:mod:`~labkit.world.sensors` gathers them): :mod:`~labkit.world.laser` (the laser's
+  configuration and presets), :mod:`~labkit.world.laser_model` (one simulated scan),
+  :mod:`~labkit.world.raycast`, :mod:`~labkit.world.odometry`, :mod:`~labkit.world.ips`,
+  :mod:`~labkit.world.validate` (their shared checks);
+* recorded runs: :mod:`~labkit.world.log` (the :class:`RunLog` type, save and load),
+  :mod:`~labkit.world.log_streams` (its streams and checks), :mod:`~labkit.world.log_file`
+  (the ``.npz`` layout), :mod:`~labkit.world.carmen` (real CARMEN logs),
+  :mod:`~labkit.world.make_logs` (the shipped simulated runs);
+* driving: :mod:`~labkit.world.robot` (limits), :mod:`~labkit.world.sim` (physics and
+  recording), :mod:`~labkit.world.controllers`.
 """
 
 from labkit.world.carmen import CarmenFormatError, read_carmen

@@ -1,7 +1,7 @@
 """Controllers that drive the robot to collect data.
 
 A controller is any callable ``controller(obs) -> (v, omega)`` taking an
-:class:`~labkit.world.sim.Observation`. Three kinds ship with the kit:
+:class:`~labkit.world.sim.Observation`. Four kinds ship with the kit:
 
 * :class:`Scripted`: a fixed list of ``(duration, v, omega)`` legs, open loop;
 * :class:`WaypointFollower`: drives through a list of ``(x, y)`` waypoints using the true pose
@@ -55,6 +55,18 @@ class Scripted:
         return (float(v), float(w))
 
     def __call__(self, obs: Observation) -> tuple[float, float]:
+        """The command for the observation's time: :meth:`command_at` of ``obs.t``.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the robot sees now; only ``obs.t`` (seconds) is used.
+
+        Returns
+        -------
+        tuple of float
+            ``(v, omega)``, m/s and rad/s.
+        """
         return self.command_at(obs.t)
 
 
@@ -99,6 +111,18 @@ class WaypointFollower:
         return self.index >= len(self.waypoints)
 
     def __call__(self, obs: Observation) -> tuple[float, float]:
+        """Steer toward the next waypoint not yet reached, from the true pose.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the robot sees now; ``obs.pose`` (true, metres and radians) is used.
+
+        Returns
+        -------
+        tuple of float
+            ``(v, omega)``, m/s and rad/s: ``(0, 0)`` once every waypoint is reached.
+        """
         x, y, th = obs.pose
         while not self.done:
             dx, dy = self.waypoints[self.index] - (x, y)
@@ -146,6 +170,18 @@ class WallFollower:
         return float(ranges[sel].min()) if np.any(sel) else default
 
     def __call__(self, obs: Observation) -> tuple[float, float]:
+        """Steer from the latest scan: keep the wall at ``distance``, turn away when blocked.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the robot sees now; ``obs.ranges`` and ``obs.geometry`` are used.
+
+        Returns
+        -------
+        tuple of float
+            ``(v, omega)``, m/s and rad/s: ``(0, 0)`` before the first scan.
+        """
         if obs.ranges is None or obs.geometry is None:
             return (0.0, 0.0)
         angles = normalize_angle(obs.geometry.angles())
@@ -203,6 +239,20 @@ class Explorer:
         self.target: float | None = None  # odometry heading to turn to, rad
 
     def __call__(self, obs: Observation) -> tuple[float, float]:
+        """Drive on while the way ahead is clear, else pick an open heading and turn to it.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the robot sees now; ``obs.ranges``, ``obs.geometry`` and the odometry heading
+            ``obs.odom_pose[2]`` are used.
+
+        Returns
+        -------
+        tuple of float
+            ``(v, omega)``, m/s and rad/s: ``(0, 0)`` before the first scan and at the moment
+            a new heading is chosen (one draw from ``rng``).
+        """
         if obs.ranges is None or obs.geometry is None:
             return (0.0, 0.0)
         heading = float(obs.odom_pose[2])

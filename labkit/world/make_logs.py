@@ -18,8 +18,10 @@ import numpy as np
 
 from labkit.data import LOGS_DIR
 from labkit.world.controllers import Explorer, WallFollower, WaypointFollower
+from labkit.world.ips import IPSConfig
+from labkit.world.laser import kinect_config, lidar360_config
 from labkit.world.log import RunLog, load_log, save_log
-from labkit.world.sensors import IPSConfig, OdometryConfig, kinect_config, lidar360_config
+from labkit.world.odometry import OdometryConfig
 from labkit.world.sim import Controller, Simulator
 
 __all__ = ["LOGS_DIR", "RUNS", "RunSpec", "generate", "main"]

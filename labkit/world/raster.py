@@ -17,7 +17,7 @@ from labkit.grid import GridSpec
 from labkit.world.geometry import ensure_ccw
 
 if TYPE_CHECKING:
-    from labkit.world.worlds import World
+    from labkit.world.world_model import World
 
 __all__ = ["occupancy_raster"]
 

@@ -28,18 +28,15 @@ from numpy.typing import ArrayLike, NDArray
 from labkit.angles import normalize_angle_scalar
 from labkit.scan import ScanGeometry
 from labkit.world.geometry import polygon_edges
+from labkit.world.ips import IPSConfig, sample_ips
+from labkit.world.laser import LaserConfig, lidar360_config
+from labkit.world.laser_model import simulate_scan
 from labkit.world.log import RunLog
+from labkit.world.odometry import Odometer, OdometryConfig
 from labkit.world.robot import CommandLimiter, RobotConfig
-from labkit.world.sensors import (
-    IPSConfig,
-    LaserConfig,
-    Odometer,
-    OdometryConfig,
-    lidar360_config,
-    sample_ips,
-    simulate_scan,
-)
-from labkit.world.worlds import CircleObstacle, World, load_world, with_start_pose
+from labkit.world.solids import CircleObstacle
+from labkit.world.world_file import load_world, with_start_pose
+from labkit.world.world_model import World
 
 __all__ = ["Observation", "Simulator"]
 
@@ -114,7 +111,7 @@ class Simulator:
     robot : RobotConfig
         Robot size and limits.
     laser : LaserConfig or None
-        The range sensor (default: :func:`~labkit.world.sensors.lidar360_config`), or None.
+        The range sensor (default: :func:`~labkit.world.laser.lidar360_config`), or None.
     odometry : OdometryConfig or None
         Wheel odometry noise and rate (default: ``OdometryConfig()``), or None for none.
     ips : IPSConfig or None
@@ -286,8 +283,15 @@ class Simulator:
         return np.vstack([self._static_segments, polygon_edges(self.box_polygons())])
 
     def scan_at(self, pose: ArrayLike | None = None) -> FloatArray:
-        """One scan of the laser from ``pose`` (default: where the robot is), in the world as it
-        is now (movable boxes where they are). Draws noise from the laser's stream.
+        """One scan of the laser from ``pose``, in the world as it is now.
+
+        Movable boxes are where they are now. Noise is drawn from the laser's stream.
+
+        Parameters
+        ----------
+        pose : array_like of float, shape (3,), optional
+            Where the robot would be, ``(x, y, theta)`` in metres and radians; default where it
+            is.
 
         Returns
         -------

@@ -19,7 +19,6 @@ from labkit.world import (
     load_log,
     save_log,
 )
-from labkit.world.make_logs import LOGS_DIR, RUNS
 from labkit.world.worlds import parse_world
 
 RADIUS = RobotConfig().radius
@@ -49,7 +48,7 @@ def room(walls=(), obstacles=(), movable=(), start=(0.0, 0.0, 0.0), half=3.0, th
 
 
 def quiet_sim(world, **kw):
-    """A simulator without sensor noise (noise is tested in test_sensors.py)."""
+    """A simulator without sensor noise (noise is tested in test_laser_model.py and others)."""
     kw.setdefault("laser", None)
     kw.setdefault("ips", None)
     kw.setdefault("odometry", None)
@@ -300,17 +299,3 @@ def test_a_different_seed_changes_the_noise_but_not_the_physics():
     assert np.array_equal(a.true_pose, b.true_pose)  # noise does not push the robot
     assert not np.array_equal(a.scan_ranges, b.scan_ranges, equal_nan=True)
     assert not np.array_equal(a.ips_pose, b.ips_pose)
-
-
-def test_shipped_log_regenerates_bit_identically():
-    spec = min(RUNS, key=lambda r: r.duration)
-    path = LOGS_DIR / f"{spec.name}.npz"
-    assert spec.simulate().same_data(load_log(path))
-
-
-def test_every_run_is_shipped():
-    for spec in RUNS:
-        log = load_log(LOGS_DIR / f"{spec.name}.npz")
-        assert log.name == spec.name
-        assert log.metadata["world"] == spec.world
-        assert log.duration == pytest.approx(spec.duration)

@@ -18,6 +18,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from labkit.angles import normalize_angle_stable
 from labkit.scan import ScanGeometry
 from labkit.world.carmen.errors import _STACKLEVEL, CarmenWarning
 from labkit.world.carmen.laser import (
@@ -28,7 +29,7 @@ from labkit.world.carmen.laser import (
     _range_max,
 )
 from labkit.world.carmen.text import _parse_numbers, _read_lines, _Rows, _scan_lines
-from labkit.world.log import RunLog, _wrap
+from labkit.world.log import RunLog
 
 __all__ = ["read_carmen"]
 
@@ -361,7 +362,7 @@ def _order(t: NDArray[np.float64], order: str) -> tuple[NDArray[np.intp], NDArra
 
 def _pose(p: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(x, y, theta)`` rows with theta wrapped to ``[-pi, pi)``."""
-    return np.column_stack([p[:, 0], p[:, 1], _wrap(p[:, 2])])
+    return np.column_stack([p[:, 0], p[:, 1], normalize_angle_stable(p[:, 2])])
 
 
 def _default_name(path: Path) -> str:
