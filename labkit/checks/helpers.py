@@ -1,13 +1,17 @@
-"""What the public checks of every notebook share: report texts, calling the student, fixtures.
+"""What the public checks of every notebook share: report texts, calling the student, results.
 
 A check module builds on :mod:`labkit.checks.core` (``Mismatch``, ``public_check``), on this
-module and on :mod:`labkit.checks.recurring` (the checks that recur from notebook to notebook):
+module, on :mod:`labkit.checks.fixtures` (the stored cases) and on
+:mod:`labkit.checks.recurring` (the checks that recur from notebook to notebook):
 
+- the types every check module names: :data:`Fn`, :data:`FloatArray`, :data:`IntArray`;
 - texts for reports: :class:`Text` (a value shown verbatim), :func:`crash` (an exception as
   ``"ValueError: message"``), :func:`angle_text` (``-pi/2`` rather than ``-1.5708``);
 - calling the student's function: :func:`quiet_call` (numpy's warnings silenced),
-  :func:`returned_none` (the forgotten ``return``);
-- the committed fixtures: :data:`FIXTURES_DIR`, :func:`load_fixture`, :class:`FixtureError`.
+  :func:`strict_call` (numpy's warnings raised);
+- what came back: :func:`returned_none` (the forgotten ``return``), :func:`as_float_array`
+  (anything numeric, as floats) and :func:`expect_array` (a numpy array of the right shape and
+  kind of dtype, each mistake with its own hint).
 
 Examples
 --------
@@ -21,31 +25,34 @@ your function returned None: did you forget the `return`?
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from collections.abc import Callable
-from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from labkit.checks.core import KitError, Mismatch
-from labkit.data import FIXTURES_DIR
+from labkit.checks.core import Mismatch
 
 __all__ = [
-    "FIXTURES_DIR",
-    "FixtureError",
+    "FloatArray",
+    "Fn",
+    "IntArray",
     "Text",
     "angle_text",
+    "as_float_array",
     "crash",
-    "load_fixture",
+    "expect_array",
     "quiet_call",
     "returned_none",
+    "strict_call",
 ]
 
 Fn = Callable[..., Any]
+"""A student's function, as the checks call it."""
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 # ------------------------------------------------------------------------------ report texts
@@ -164,43 +171,140 @@ def returned_none(got: Any, shown: Any, expected: Any) -> None:
         )
 
 
-# ---------------------------------------------------------------------------------- fixtures
-class FixtureError(KitError):
-    """The committed fixture file of the public checks is missing or unreadable."""
-
-
-def load_fixture(path: Path | str) -> dict[str, Any]:
-    """The fixture cases in a JSON file of ``labkit/data/fixtures/``, read once per path.
+def strict_call(fn: Fn, *args: Any) -> Any:
+    """``fn(*args)`` with numpy's floating-point warnings raised (underflow aside).
 
     Parameters
     ----------
-    path : Path or str
-        The JSON file, e.g. ``FIXTURES_DIR / "robot_world.json"``.
+    fn : callable
+        The student's function.
+    *args
+        Its arguments.
 
     Returns
     -------
-    dict
-        The file's content as stored (cached: do not modify it).
+    Any
+        What ``fn`` returned.
 
     Raises
     ------
-    FixtureError
-        When the file is missing or not valid JSON; the message says where it was looked for.
+    FloatingPointError or RuntimeWarning
+        When ``fn`` overflows, divides by zero or computes an invalid value (a check names it).
     """
-    return _load(Path(path))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+            return fn(*args)
 
 
-@lru_cache(maxsize=4)
-def _load(path: Path) -> dict[str, Any]:
+# ------------------------------------------------------------------------- what came back
+def as_float_array(got: Any, shown: Any, expected: Any, hint: str) -> FloatArray:
+    """``got`` as a float64 array (lists and numbers too), or a Mismatch with ``hint``.
+
+    Parameters
+    ----------
+    got : Any
+        What the student's function returned.
+    shown, expected : Any
+        The input and the expected value, as the report shows them.
+    hint : str
+        The hint when ``got`` is not numeric (``"return a numpy array of floats"``).
+
+    Returns
+    -------
+    ndarray of float64
+
+    Examples
+    --------
+    >>> as_float_array([1, 2], "x", None, "return numbers").tolist()
+    [1.0, 2.0]
+    """
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FixtureError(
-            f"the public checks' fixture file is missing: {path}. It is part of the kit "
-            "(labkit/data/fixtures/); reinstall labkit or restore the file from the kit's "
-            "repository."
-        ) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FixtureError(f"the fixture file {path} is not valid JSON: {exc}") from None
+        return np.asarray(got, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise Mismatch(shown, expected, got, hint) from None
+
+
+def expect_array(
+    got: Any,
+    shown: Any,
+    expected: Any,
+    *,
+    not_array: str = "return a numpy array, not a {type}",
+    shape: tuple[int, ...] | None = None,
+    wrong_shape: str | Callable[[tuple[int, ...]], str] = "return shape {shape}, not {found}",
+    kind: type[np.generic] | None = None,
+    wrong_kind: str = "return {kind} values, not {dtype}",
+    kind_first: bool = False,
+    as_dtype: type[np.generic] | None = None,
+) -> NDArray[Any]:
+    """``got`` if it is a numpy array of ``shape`` and of a ``kind`` of dtype; else a Mismatch.
+
+    The checks, in order: ``got`` is not None (:func:`returned_none`), it is an
+    ``np.ndarray``, its shape (when ``shape`` is given), its dtype (when ``kind`` is given;
+    before the shape with ``kind_first``). Each hint is a ``str.format`` template with the
+    fields ``type`` (``got``'s type name), ``shape`` (the expected one), ``found`` (``got``'s
+    shape) and ``dtype`` (``got``'s).
+
+    Parameters
+    ----------
+    got : Any
+        What the student's function returned.
+    shown, expected : Any
+        The input and the expected value, as the report shows them.
+    not_array : str
+        The hint when ``got`` is not a numpy array.
+    shape : tuple of int, optional
+        The shape ``got`` must have.
+    wrong_shape : str or callable
+        The hint when it has another shape; a callable gets ``got``'s shape and returns the
+        hint (not formatted).
+    kind : numpy scalar type, optional
+        ``np.integer`` or ``np.floating``: what ``got``'s dtype must be a kind of.
+    wrong_kind : str
+        The hint when it is not (``{kind}`` is ``"integer"`` or ``"floating"``).
+    kind_first : bool
+        Check the dtype before the shape.
+    as_dtype : numpy scalar type, optional
+        Return ``got.astype(as_dtype)`` (a copy) instead of ``got`` itself.
+
+    Returns
+    -------
+    ndarray
+
+    Raises
+    ------
+    Mismatch
+        At the first check that fails, with its hint.
+
+    Examples
+    --------
+    >>> try:
+    ...     expect_array([1, 2], "x", None)
+    ... except Mismatch as m:
+    ...     print(m.hint)
+    return a numpy array, not a list
+    >>> try:
+    ...     expect_array(np.zeros(3), "x", None, shape=(2,), kind=np.integer)
+    ... except Mismatch as m:
+    ...     print(m.hint)
+    return shape (2,), not (3,)
+    """
+    returned_none(got, shown, expected)
+    fields: dict[str, Any] = {"type": type(got).__name__, "shape": shape}
+    if not isinstance(got, np.ndarray):
+        raise Mismatch(shown, expected, got, not_array.format(**fields))
+    fields.update(found=got.shape, dtype=got.dtype, kind=kind.__name__ if kind else "")
+
+    def check_shape() -> None:
+        if shape is not None and got.shape != shape:
+            hint = wrong_shape(got.shape) if callable(wrong_shape) else wrong_shape.format(**fields)
+            raise Mismatch(shown, expected, got, hint)
+
+    def check_kind() -> None:
+        if kind is not None and not np.issubdtype(got.dtype, kind):
+            raise Mismatch(shown, expected, got, wrong_kind.format(**fields))
+
+    for step in (check_kind, check_shape) if kind_first else (check_shape, check_kind):
+        step()
+    return got if as_dtype is None else got.astype(as_dtype)

@@ -59,6 +59,7 @@ def expect_unchanged(
     shown: Any,
     name: str,
     *,
+    returned: Any = None,
     expected: str | None = None,
     got: str | None = None,
     hint: str | None = None,
@@ -75,6 +76,9 @@ def expect_unchanged(
         The call's input, as the report shows it.
     name : str
         The argument's name, for the default texts.
+    returned : Any, optional
+        What the function returned: the argument itself counts as changed (the caller's
+        array became the result).
     expected, got, hint : str, optional
         The report's texts; by default ``"{name} left as it was"``, ``"{name} became
         {after!r}"`` and a hint on copying instead of writing in place.
@@ -82,7 +86,7 @@ def expect_unchanged(
     Raises
     ------
     Mismatch
-        When ``after`` differs from ``before``.
+        When ``after`` differs from ``before``, or is ``returned``.
 
     Examples
     --------
@@ -96,7 +100,8 @@ def expect_unchanged(
     ...     print(m.got)
     a became array([0., 1.])
     """
-    if np.array_equal(np.asarray(before), np.asarray(after), equal_nan=True):
+    same = np.array_equal(np.asarray(before), np.asarray(after), equal_nan=True)
+    if same and (returned is None or returned is not after):
         return
     raise Mismatch(
         shown,

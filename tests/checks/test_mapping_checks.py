@@ -23,8 +23,10 @@ import labkit.checks.grids_and_bresenham as gb
 import labkit.checks.occupancy_mapping as om
 import solutions.grids_and_bresenham as ref01
 import solutions.occupancy_mapping as ref02
+from autograder.fixture_builders.occupancy_mapping import log_map
 from labkit.checks import check, registered, run_checks
 from labkit.checks.core import CheckReport, Mismatch
+from labkit.checks.fixtures import load_fixture
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
 
@@ -121,7 +123,7 @@ def exact_traversal(p0: list[float], p1: list[float], origin: list[float], res: 
 
 
 def test_fixture_world_to_cell_and_cell_to_world_are_exact() -> None:
-    data = gb.load_fixture(gb.FIXTURE)
+    data = load_fixture(gb.FIXTURE)
     for name, case in data["world_to_cell"].items():
         got = [exact_cell(p, case["origin"], case["resolution"]) for p in case["points"]]
         assert got == case["expected"], name
@@ -133,7 +135,7 @@ def test_fixture_world_to_cell_and_cell_to_world_are_exact() -> None:
 
 
 def test_fixture_bresenham_lines_are_the_rounded_ideal_lines() -> None:
-    for name, case in gb.load_fixture(gb.FIXTURE)["bresenham"].items():
+    for name, case in load_fixture(gb.FIXTURE)["bresenham"].items():
         for line, expected in zip(case["lines"], case["expected"], strict=True):
             assert exact_line(*line) == expected, (name, line)
     ties = gb.fixture_case("bresenham", "ties")
@@ -142,7 +144,7 @@ def test_fixture_bresenham_lines_are_the_rounded_ideal_lines() -> None:
 
 
 def test_fixture_traversals_are_the_cells_the_segment_crosses() -> None:
-    for name, case in gb.load_fixture(gb.FIXTURE)["grid_traversal"].items():
+    for name, case in load_fixture(gb.FIXTURE)["grid_traversal"].items():
         for (p0, p1), expected in zip(case["segments"], case["expected"], strict=True):
             cells = exact_traversal(p0, p1, case["origin"], case["resolution"])
             if name == "corners":  # corner-only cells are the x-first rule's choice
@@ -185,9 +187,14 @@ def test_fixture_scan_beams_are_traced_right(name: str) -> None:
 def test_fixture_log_cases_match_the_reference() -> None:
     for name in om.fixture()["build_map"]:
         case = om.log_case(name)
-        for stride in (1, 2, 3):
+        for stride in (1, 2, 3):  # the builder's model of the stored beams, every stride
             np.testing.assert_allclose(
-                case.expected(stride=stride),
+                log_map(case, stride=stride),
+                ref02.build_map(case.log(), case.grid, case.params, beam_stride=stride),
+            )
+        for stride in om.beam_strides(name):  # the stored maps the checks compare with
+            np.testing.assert_allclose(
+                case.expected(stride),
                 ref02.build_map(case.log(), case.grid, case.params, beam_stride=stride),
             )
 

@@ -24,6 +24,7 @@ import labkit.checks.robot_world as rw
 import solutions.robot_world as ref
 from labkit.checks import check
 from labkit.checks.core import CheckReport, KitError, registered, run_checks
+from labkit.checks.fixtures import FIXTURES_DIR, FixtureError
 from labkit.exercises import attempt
 
 PI, TAU = math.pi, 2 * math.pi
@@ -451,11 +452,11 @@ def test_cases_hand_out_fresh_arrays() -> None:
 
 def test_missing_fixture_is_a_clear_error(tmp_path: Path) -> None:
     missing = tmp_path / "robot_world.json"
-    with pytest.raises(rw.FixtureError, match=r"fixture file is missing: .*robot_world\.json"):
+    with pytest.raises(FixtureError, match=r"fixture file is missing: .*robot_world\.json"):
         rw.load_fixture(missing)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json", encoding="utf-8")
-    with pytest.raises(rw.FixtureError, match="not valid JSON"):
+    with pytest.raises(FixtureError, match="not valid JSON"):
         rw.load_fixture(bad)
 
 
@@ -465,7 +466,7 @@ def test_missing_fixture_is_not_blamed_on_the_student(
     monkeypatch.setattr(rw.scans, "FIXTURE", tmp_path / "robot_world.json")
     with pytest.raises(KitError, match="fixture file is missing"):
         report_of(ref.scan_to_points, "scan_to_points")
-    json.loads(Path(rw.FIXTURES_DIR / "robot_world.json").read_text(encoding="utf-8"))
+    json.loads(Path(FIXTURES_DIR / "robot_world.json").read_text(encoding="utf-8"))
 
 
 def test_public_checks_never_import_the_solutions() -> None:

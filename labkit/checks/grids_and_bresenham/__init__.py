@@ -33,6 +33,5 @@ from labkit.checks.grids_and_bresenham import (  # noqa: F401  (each registers i
     traversal,
 )
 from labkit.checks.grids_and_bresenham.cases import FIXTURE, fixture_case
-from labkit.checks.helpers import load_fixture
 
-__all__ = ["FIXTURE", "fixture_case", "load_fixture"]
+__all__ = ["FIXTURE", "fixture_case"]

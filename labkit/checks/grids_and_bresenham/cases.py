@@ -7,14 +7,12 @@ one a wrong answer equals, :func:`int_cells` validates returned cell indices.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from labkit.checks.core import Mismatch
-from labkit.checks.helpers import FIXTURES_DIR, load_fixture, returned_none
+from labkit.checks.fixtures import FIXTURES_DIR, stored_case
+from labkit.checks.helpers import Fn, IntArray, expect_array
 
 __all__ = ["ATOL", "FIXTURE", "Fn", "IntArray", "fixture_case", "int_cells", "name_mistake"]
 
@@ -24,49 +22,33 @@ FIXTURE = FIXTURES_DIR / "grids_and_bresenham.json"
 ATOL = 1e-9
 """Absolute tolerance of every comparison of metres here."""
 
-Fn = Callable[..., Any]
-IntArray = NDArray[np.int64]
-
 
 def fixture_case(exercise: str, name: str) -> dict[str, Any]:
     """A stored case of notebook 01 by exercise and name (``"world_to_cell"``, ``"inside"``)."""
-    cases = load_fixture(FIXTURE)[exercise]
-    if name not in cases:
-        raise KeyError(f"no {exercise} case {name!r} in {FIXTURE} (known: {sorted(cases)})")
-    return cases[name]
+    return stored_case(FIXTURE, exercise, name)
 
 
 def int_cells(got: Any, shown: Any, expected: Any, shape: tuple[int, ...] | None) -> IntArray:
     """The returned cells as an int array, or a Mismatch naming what is wrong with the type."""
-    returned_none(got, shown, expected)
-    if not isinstance(got, np.ndarray):
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return a numpy array, not a {type(got).__name__}: e.g. np.array(cells, "
-            "dtype=np.int64)",
-        )
-    if shape is not None and got.shape != shape:
-        if got.ndim == 2 and got.shape[::-1] == shape and shape[1] == 2:
-            raise Mismatch(
-                shown, expected, got, f"one row per cell: shape {shape}, not {got.shape}"
-            )
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"the result must have shape {shape}, yours has {got.shape}",
-        )
-    if not np.issubdtype(got.dtype, np.integer):
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return integer cell indices (int64), not {got.dtype}: np.floor and np.round "
-            "give floats, convert with .astype(np.int64)",
-        )
-    return got.astype(np.int64)
+
+    def wrong_shape(found: tuple[int, ...]) -> str:
+        if len(found) == 2 and found[::-1] == shape and shape[1] == 2:
+            return f"one row per cell: shape {shape}, not {found}"
+        return f"the result must have shape {shape}, yours has {found}"
+
+    cells: IntArray = expect_array(
+        got,
+        shown,
+        expected,
+        not_array="return a numpy array, not a {type}: e.g. np.array(cells, dtype=np.int64)",
+        shape=shape,
+        wrong_shape=wrong_shape,
+        kind=np.integer,
+        wrong_kind="return integer cell indices (int64), not {dtype}: np.floor and np.round "
+        "give floats, convert with .astype(np.int64)",
+        as_dtype=np.int64,
+    )
+    return cells
 
 
 def name_mistake(got: Any, mistakes: dict[str, Any], hints: dict[str, str], default: str) -> str:

@@ -22,7 +22,7 @@ from labkit.checks.grids_and_bresenham.cases import (
     int_cells,
     name_mistake,
 )
-from labkit.checks.helpers import Text, crash, returned_none
+from labkit.checks.helpers import Text, crash, expect_array
 from labkit.checks.recurring import expect_unchanged, expect_value_error
 
 # ------------------------------------------------------------------------------ world_to_cell
@@ -220,32 +220,20 @@ def _float_points(
     got: Any, shown: Any, expected: Any, shape: tuple[int, ...] | None = None
 ) -> NDArray[np.float64]:
     """The returned points as a float array of ``shape`` (``expected``'s by default)."""
-    shape = np.shape(expected) if shape is None else shape
-    returned_none(got, shown, expected)
-    if not isinstance(got, np.ndarray):
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return a numpy array, not a {type(got).__name__}",
-        )
-    if not np.issubdtype(got.dtype, np.floating):
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return float coordinates (float64), not {got.dtype}: a centre is half a cell "
-            "from the corner, so it is not a whole number of metres",
-        )
-    if got.shape != shape:
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"keep the input's shape: cells of shape {shape} give points of the "
-            f"same shape, not {got.shape}",
-        )
-    return got.astype(np.float64)
+    points: NDArray[np.float64] = expect_array(
+        got,
+        shown,
+        expected,
+        shape=np.shape(expected) if shape is None else shape,
+        wrong_shape="keep the input's shape: cells of shape {shape} give points of the same "
+        "shape, not {found}",
+        kind=np.floating,
+        wrong_kind="return float coordinates (float64), not {dtype}: a centre is half a cell "
+        "from the corner, so it is not a whole number of metres",
+        kind_first=True,
+        as_dtype=np.float64,
+    )
+    return points
 
 
 def _c2w_compare(fn: Fn, case_name: str) -> None:

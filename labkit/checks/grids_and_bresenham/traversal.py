@@ -1,7 +1,8 @@
 """Public checks of ``grid_traversal`` (notebook 01's bonus): every cell a segment passes through.
 
 Stored segments (rows, shallow lines, corners, borders) and properties on 100 random segments,
-checked against an independent segment-square intersection test (:func:`_touches`).
+checked against an independent segment-square intersection test (:func:`_touches`). The random
+segments and the cells of their ends are stored in the derived fixture.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from labkit.checks.core import Mismatch, public_check
+from labkit.checks.fixtures import derived_case, stored_floats
 from labkit.checks.grids_and_bresenham.cases import (
     Fn,
     IntArray,
@@ -18,6 +20,9 @@ from labkit.checks.grids_and_bresenham.cases import (
     name_mistake,
 )
 from labkit.checks.helpers import Text, returned_none
+
+RANDOM_ORIGIN, RANDOM_RESOLUTION = np.array([-1.3, 0.4]), 0.37
+"""The grid of the 100 random segments (drawn uniformly in [-4, 4]^2 with seed 104)."""
 
 TRAVERSAL_RULE = (
     "visit every cell the segment passes through, in order: from the start cell, step into the "
@@ -125,11 +130,12 @@ def _touches(cell: IntArray, p0: NDArray, p1: NDArray, origin: NDArray, res: flo
 )
 def check_trav_properties(fn: Fn) -> None:
     """Properties against an independent segment-square intersection test."""
-    rng = np.random.default_rng(104)
-    origin, res = np.array([-1.3, 0.4]), 0.37
-    for p0, p1 in rng.uniform(-4.0, 4.0, size=(100, 2, 2)):
-        c0 = np.floor((p0 - origin) / res).astype(np.int64)
-        c1 = np.floor((p1 - origin) / res).astype(np.int64)
+    origin, res = RANDOM_ORIGIN, RANDOM_RESOLUTION
+    case = derived_case(
+        "grids_and_bresenham", "grid_traversal", "random", origin=origin, resolution=res
+    )
+    ends = np.array(case["end_cells"], dtype=np.int64)
+    for (p0, p1), (c0, c1) in zip(stored_floats(case["segments"]), ends, strict=True):
         n = int(np.abs(c1 - c0).sum()) + 1
         shown = Text(
             f"start=({p0[0]:.6g}, {p0[1]:.6g}), end=({p1[0]:.6g}, {p1[1]:.6g}), "

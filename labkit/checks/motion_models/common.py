@@ -220,8 +220,10 @@ def compare_poses(
     fallback: str = "",
     atol: float = ATOL,
 ) -> None:
-    """Raise a Mismatch naming the likely mistake unless ``got`` equals ``expected`` exactly
-    (headings wrapped).
+    """Raise a Mismatch naming the likely mistake unless ``got`` equals ``expected``.
+
+    Equal means within ``atol``, with headings wrapped to [-pi, pi); ``mistakes`` maps a hint to
+    the poses of the mistake it names, ``fallback`` is the hint when none matches.
     """
     if not np.all(np.isfinite(got)):
         raise Mismatch(shown, expected, got, fallback or "your poses contain nan or inf")

@@ -223,8 +223,10 @@ SMO_ALPHA_CASES = [
     "at a time, 4000 samples, spreads within 10 %)",
 )
 def check_smo_each_alpha(fn: Fn) -> None:
-    """alpha1: rotation from rotation, alpha2: rotation from translation, alpha3: translation
-    from translation, alpha4: translation from rotation.
+    """Each alpha alone, where table 5.6 puts its noise.
+
+    alpha1: rotation from rotation, alpha2: rotation from translation, alpha3: translation from
+    translation, alpha4: translation from rotation.
     """
     prev = np.zeros(3)
     for k, (i, now, stds, exact, centre) in enumerate(SMO_ALPHA_CASES):

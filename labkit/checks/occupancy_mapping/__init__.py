@@ -5,17 +5,18 @@ inverse of each other, any shape, no overflow for huge log-odds). ``inverse_sens
 checked on tiny beams. ``integrate_scan`` and ``build_map`` are checked on small hand-traced
 scans stored in ``labkit/data/fixtures/occupancy_mapping.json``: each beam is listed with its kind
 (hit, beyond the usable range, no return, invalid) and its Bresenham cells, so the expected map
-is the start map plus one increment per listed cell inside the grid, clamped. The same lists
-give what typical wrong answers produce (the hit cell freed, no-return beams giving a hit, a hit
-beyond the usable range marked occupied, the seed lab's never-cleared Bresenham vectors, a
-transposed or y-flipped map, clamping after each beam ...), so the feedback can name the
-mistake. Nothing here uses the hidden solutions, and the hidden tests use other cases.
+is the start map plus one increment per listed cell inside the grid, clamped. The kit's fixture
+builder turned those lists into the expected maps and into the maps typical wrong answers
+produce (the hit cell freed, no-return beams giving a hit, a hit beyond the usable range marked
+occupied, the seed lab's never-cleared Bresenham vectors, clamping after each beam ...), stored
+in ``occupancy_mapping.derived.json``; with a transposed or y-flipped map, they let the
+feedback name the mistake. No check computes a map, nothing here uses the hidden solutions,
+and the hidden tests use other cases.
 
-The stored cases and the model that turns their beams into expected maps are in
-:mod:`~labkit.checks.occupancy_mapping.cases`; the checks of the two conversions in
-:mod:`~labkit.checks.occupancy_mapping.logodds`, of ``inverse_sensor_model`` in
-:mod:`~labkit.checks.occupancy_mapping.sensor_model`, of ``integrate_scan`` in
-:mod:`~labkit.checks.occupancy_mapping.scans` and of ``build_map`` in
+The stored cases and their maps are in :mod:`~labkit.checks.occupancy_mapping.cases`; the
+checks of the two conversions in :mod:`~labkit.checks.occupancy_mapping.logodds`, of
+``inverse_sensor_model`` in :mod:`~labkit.checks.occupancy_mapping.sensor_model`, of
+``integrate_scan`` in :mod:`~labkit.checks.occupancy_mapping.scans` and of ``build_map`` in
 :mod:`~labkit.checks.occupancy_mapping.build`.
 
 Examples
@@ -37,22 +38,24 @@ from labkit.checks.occupancy_mapping import (  # noqa: F401  (each registers its
 )
 from labkit.checks.occupancy_mapping.cases import (
     FIXTURE,
-    Beam,
     LogCase,
     MapCase,
+    beam_strides,
     expected_map,
     fixture,
     log_case,
     map_case,
+    mistake_maps,
 )
 
 __all__ = [
     "FIXTURE",
-    "Beam",
     "LogCase",
     "MapCase",
+    "beam_strides",
     "expected_map",
     "fixture",
     "log_case",
     "map_case",
+    "mistake_maps",
 ]

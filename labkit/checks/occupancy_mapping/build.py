@@ -1,4 +1,9 @@
-"""Public checks of ``build_map`` (notebook 02): a whole log, scan by scan, from the prior."""
+"""Public checks of ``build_map`` (notebook 02): a whole log, scan by scan, from the prior.
+
+The expected maps, and the maps of typical mistakes that the hints name, are stored per case
+and beam stride (:meth:`~labkit.checks.occupancy_mapping.cases.LogCase.expected`,
+:meth:`~labkit.checks.occupancy_mapping.cases.LogCase.variants`).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,14 @@ import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.helpers import Text, crash, returned_none
-from labkit.checks.occupancy_mapping.cases import ATOL, FloatArray, Fn, LogCase, log_case
+from labkit.checks.occupancy_mapping.cases import (
+    ATOL,
+    FloatArray,
+    Fn,
+    LogCase,
+    beam_strides,
+    log_case,
+)
 from labkit.checks.recurring import expect_some_value_error, expect_value_error
 from labkit.world.log import RunLog
 
@@ -40,7 +52,7 @@ BUILD_HINTS = {
 
 def _build(fn: Fn, case: LogCase, stride: int | None = None) -> FloatArray:
     log = case.log()
-    expected = case.expected(stride=stride or 1)
+    expected = case.expected(stride or 1)
     try:
         if stride is None:
             got = fn(log, case.grid, case.params)
@@ -67,29 +79,10 @@ def _build(fn: Fn, case: LogCase, stride: int | None = None) -> FloatArray:
 
 
 def _build_hint(case: LogCase, got: FloatArray, stride: int) -> str:
-    scans = [s["beams"] for s in case.scans]
-    variants = {
-        "prior_ignored": case.expected(stride=stride, prior=False),
-        "clamp_end": case.expected(stride=stride, clamp="end"),
-        "no_clamp": case.expected(stride=stride, clamp="none"),
-        "last_scan_only": case.expected(scans[-1:], stride=stride),
-        "first_scan_only": case.expected(scans[:1], stride=stride),
-    }
-    if stride > 1:
-        variants["stride_ignored"] = case.expected()
-        variants["stride_offset"] = case.expected(stride=stride, offset=stride - 1)
-    for name, beams in case.mistakes.items():
-        key = name.rsplit("_", 1)[0] if name[-1].isdigit() else name
-        if name[-1].isdigit() and int(name.rsplit("_", 1)[1]) != stride:
-            continue
-        variants[key] = case.expected(beams)
-    expected = case.expected(stride=stride)
-    hints = [
-        BUILD_HINTS[name]
-        for name, alt in variants.items()
-        if not np.allclose(alt, expected, atol=ATOL) and np.allclose(got, alt, atol=ATOL)
-    ]
-    return hints[0] if hints else BUILD_RULE
+    for name, alt in case.variants(stride).items():
+        if np.allclose(got, alt, atol=ATOL):
+            return BUILD_HINTS[name]
+    return BUILD_RULE
 
 
 @public_check(
@@ -124,7 +117,7 @@ def check_build_sequence(fn: Fn) -> None:
 def check_build_stride(fn: Fn) -> None:
     """The strided geometry: kept beams keep their directions."""
     case = log_case("stride")
-    for stride in (1, 2, 3, 5):
+    for stride in beam_strides("stride"):  # 1, 2, 3, 5
         _build(fn, case, stride)
 
 

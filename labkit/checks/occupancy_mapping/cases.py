@@ -1,22 +1,31 @@
-"""The stored cases of notebook 02's checks, and the model that gives their expected maps.
+"""The stored cases of notebook 02's checks, with their expected maps and mistakes' maps.
 
-``labkit/data/fixtures/occupancy_mapping.json`` (:data:`FIXTURE`) lists, for each scan, every beam
-with its kind and its Bresenham cells. :func:`add_beams` adds their increments to a map, as a
-right answer does or (``variant``) as a typical wrong one does, so :func:`expected_map` and
-:meth:`LogCase.expected` are the oracles of ``integrate_scan`` and ``build_map``, and their
-variants the mistakes the feedback can name.
+``labkit/data/fixtures/occupancy_mapping.json`` (:data:`FIXTURE`, written by hand) holds the
+inputs: for each scan, every beam with its kind and its Bresenham cells.
+``occupancy_mapping.derived.json`` holds the maps the kit's fixture builder computed from those
+beams (:mod:`labkit.checks.fixtures`): the expected map of each case (:func:`expected_map`,
+:meth:`LogCase.expected`) and the maps of typical wrong answers (:func:`mistake_maps`,
+:meth:`LogCase.variants`), so that the feedback can name the mistake. Nothing here computes a
+map.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from labkit.checks.helpers import FIXTURES_DIR, Text, load_fixture
+from labkit.checks.fixtures import (
+    FIXTURES_DIR,
+    derived_case,
+    load_fixture,
+    stored_case,
+    stored_changes,
+    stored_floats,
+    stored_grid,
+)
+from labkit.checks.helpers import FloatArray, Fn, Text
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
@@ -24,19 +33,18 @@ from labkit.world.log import RunLog
 
 __all__ = [
     "ATOL",
+    "BEAM_STRIDES",
     "FIXTURE",
-    "Beam",
     "FloatArray",
     "Fn",
     "LogCase",
     "MapCase",
-    "add_beams",
-    "counts_map",
+    "beam_strides",
     "expected_map",
     "fixture",
-    "floats",
     "log_case",
     "map_case",
+    "mistake_maps",
 ]
 
 FIXTURE = FIXTURES_DIR / "occupancy_mapping.json"
@@ -45,96 +53,14 @@ FIXTURE = FIXTURES_DIR / "occupancy_mapping.json"
 ATOL = 1e-9
 """Absolute tolerance of log-odds and probability comparisons."""
 
-Fn = Callable[..., Any]
-FloatArray = NDArray[np.float64]
+BEAM_STRIDES = {"stride": (1, 2, 3, 5)}
+"""The beam strides a ``build_map`` case is checked with, when not 1 alone (its maps are
+stored for each)."""
 
 
 def fixture() -> dict[str, Any]:
     """The stored cases of notebook 02, by exercise (cached: do not modify them)."""
     return load_fixture(FIXTURE)
-
-
-def floats(values: list[Any]) -> FloatArray:
-    """Stored numbers as floats; the strings ``"nan"``, ``"inf"``, ``"-inf"`` stand for those."""
-    return np.array([float(v) for v in values], dtype=np.float64)
-
-
-class Beam:
-    """One traced beam of a fixture case: its kind and its cells ``(n, 2)`` ``[ix, iy]``.
-
-    Kinds: ``hit`` (a valid reading up to the usable range, its last cell occupied),
-    ``beyond_usable`` (a valid reading beyond ``params.usable_range``, traced to it, all free),
-    ``no_return`` (traced to ``min(range_max, usable_range)``, all free), ``invalid``.
-    """
-
-    def __init__(self, raw: dict[str, Any]) -> None:
-        self.kind: str = raw["kind"]
-        self.cells = np.array(raw["cells"], dtype=np.int64).reshape(-1, 2)
-        self.at_range_max: bool = bool(raw.get("at_range_max", False))
-        self.at_usable_range: bool = bool(raw.get("at_usable_range", False))
-
-    @property
-    def hit(self) -> bool:
-        """Whether the beam's last cell is occupied."""
-        return self.kind == "hit"
-
-
-def add_beams(
-    out: FloatArray,
-    beams: list[Beam],
-    params: MappingParams,
-    *,
-    variant: str = "",
-) -> FloatArray:
-    """Add the increments of ``beams`` (one scan) to ``out`` in place, as ``variant`` would."""
-    h, w = out.shape
-    earlier: list[NDArray[Any]] = []  # the seed's never-cleared vectors (cells, int)
-    last_seen: dict[tuple[int, int], float] = {}
-    for beam in beams:
-        cells, hit = beam.cells, beam.hit
-        if beam.kind == "invalid" or (variant == "no_return_ignored" and beam.kind == "no_return"):
-            continue
-        if variant == "beyond_usable_ignored" and beam.kind == "beyond_usable":
-            continue
-        if variant == "no_return_hit" and beam.kind == "no_return":
-            hit = True
-        if variant == "beyond_usable_hit" and beam.kind == "beyond_usable":
-            hit = True
-        if variant == "range_max_exclusive" and beam.at_range_max:
-            hit = False
-        if variant == "usable_range_exclusive" and beam.at_usable_range:
-            hit = False
-        if variant == "endpoint_excluded":
-            cells = cells[:-1]
-        if variant == "robot_cell_skipped":
-            cells = cells[1:]
-        inc = np.full(cells.shape[0], params.l_free)
-        if hit and inc.size:
-            inc[-1] = params.l_free if variant == "hit_free" else params.l_occ
-            if variant == "hit_both":
-                inc[-1] += params.l_free
-        if variant == "seed_uncleared":
-            earlier.append(cells)
-            cells = np.concatenate(earlier)
-            inc = np.full(cells.shape[0], params.l_free)
-            if hit:
-                inc[-1] = params.l_occ
-        ix, iy = cells[:, 0], cells[:, 1]
-        if variant == "wrap_around":
-            if np.any(ix >= w) or np.any(iy >= h):
-                raise IndexError("outside")
-            ix, iy = ix % w, iy % h
-        keep = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
-        if variant == "duplicates_once":
-            for x, y, v in zip(ix[keep], iy[keep], inc[keep], strict=True):
-                last_seen[(int(x), int(y))] = float(v)
-            continue
-        np.add.at(out, (iy[keep], ix[keep]), inc[keep])
-        if variant == "per_beam_clamp":
-            np.clip(out, params.l_min, params.l_max, out=out)
-    for (x, y), v in last_seen.items():
-        out[y, x] += v
-    return out
 
 
 class MapCase:
@@ -145,13 +71,9 @@ class MapCase:
         self.grid = GridSpec(**raw["grid"])
         self.pose = np.array(raw["pose"], dtype=np.float64)
         self.geometry = ScanGeometry(**raw["geometry"])
-        self.ranges = floats(raw["ranges"])
+        self.ranges = stored_floats(raw["ranges"])
         self.params = MappingParams(**raw["params"])
-        start = np.full(self.grid.shape, float(raw["start"]["fill"]))
-        for ix, iy, v in raw["start"]["cells"]:
-            start[iy, ix] = v
-        self.start = start
-        self.beams = [Beam(b) for b in raw["beams"]]
+        self.start = stored_grid(raw["start"], self.grid.shape)
         self.mistakes: dict[str, list[list[float]]] = raw.get("likely_mistakes", {})
 
     def args(self) -> tuple[Any, ...]:
@@ -184,27 +106,36 @@ class MapCase:
 
 def map_case(name: str) -> MapCase:
     """A stored ``integrate_scan`` case by name (``"one_beam"``, ``"two_beams"``, ...)."""
-    cases = fixture()["integrate_scan"]
-    if name not in cases:
-        raise KeyError(f"no integrate_scan case {name!r} in {FIXTURE} (known: {sorted(cases)})")
-    return MapCase(name, cases[name])
+    return MapCase(name, stored_case(FIXTURE, "integrate_scan", name))
 
 
-def expected_map(case: MapCase, variant: str = "") -> FloatArray:
-    """The map after ``case``'s scan (``variant``: what a typical wrong answer gives)."""
-    out = case.start.copy()
-    add_beams(out, case.beams, case.params, variant=variant)
-    if variant != "no_clamp":
-        np.clip(out, case.params.l_min, case.params.l_max, out=out)
-    return out
+def _derived_maps(exercise: str, name: str) -> dict[str, Any]:
+    return derived_case("occupancy_mapping", exercise, name)
 
 
-def counts_map(case: MapCase, counts: list[list[float]]) -> FloatArray:
-    """The map after ``case``'s scan from stored ``[ix, iy, n_free, n_occ]`` counts, clamped."""
-    out = case.start.copy()
-    for ix, iy, n_free, n_occ in counts:
-        out[int(iy), int(ix)] += n_free * case.params.l_free + n_occ * case.params.l_occ
-    return np.clip(out, case.params.l_min, case.params.l_max)
+def expected_map(case: MapCase) -> FloatArray:
+    """The map after ``case``'s scan, from the derived fixture (a new array)."""
+    return stored_grid(_derived_maps("integrate_scan", case.name)["expected"], case.grid.shape)
+
+
+def mistake_maps(case: MapCase, which: str) -> dict[str, FloatArray]:
+    """The maps typical wrong answers give on ``case``, by mistake, in hint order.
+
+    Parameters
+    ----------
+    case : MapCase
+    which : str
+        ``"likely_mistakes"``: the case's own, listed by hand as counts of increments per
+        cell; ``"variants"``: the mistakes the fixture builder models on every case (those
+        whose map differs from the expected one), then ``default_params``.
+
+    Returns
+    -------
+    dict of str to ndarray of float64, shape (height, width)
+    """
+    maps = _derived_maps("integrate_scan", case.name)
+    expected = stored_grid(maps["expected"], case.grid.shape)
+    return {name: stored_changes(m, expected) for name, m in maps[which].items()}
 
 
 class LogCase:
@@ -226,7 +157,7 @@ class LogCase:
             source="labkit.checks",
             scan_geometry=self.geometry,
             scan_t=np.arange(n, dtype=np.float64) * 0.1,
-            scan_ranges=np.array([floats(s["ranges"]) for s in self.scans]),
+            scan_ranges=np.array([stored_floats(s["ranges"]) for s in self.scans]),
             scan_pose=np.array([s["pose"] for s in self.scans], dtype=np.float64),
             scan_odom_pose=np.array([s["odom_pose"] for s in self.scans], dtype=np.float64),
         )
@@ -242,31 +173,29 @@ class LogCase:
             f"{self.params.l_max:g}]{st}"
         )
 
-    def expected(
-        self,
-        scans: list[list[dict[str, Any]]] | None = None,
-        *,
-        stride: int = 1,
-        offset: int = 0,
-        prior: bool = True,
-        clamp: str = "scan",
-    ) -> FloatArray:
-        """The map after the stored beams (or ``scans``), as ``build_map`` (or a mistake) gives."""
-        p = self.params
-        out = np.full(self.grid.shape, p.l_prior if prior else 0.0)
-        lists = scans if scans is not None else [s["beams"] for s in self.scans]
-        for beams in lists:
-            add_beams(out, [Beam(b) for b in beams[offset::stride]], p)
-            if clamp == "scan":
-                np.clip(out, p.l_min, p.l_max, out=out)
-        if clamp == "end":
-            np.clip(out, p.l_min, p.l_max, out=out)
-        return out
+    def _maps(self, stride: int) -> dict[str, Any]:
+        strides: dict[str, Any] = _derived_maps("build_map", self.name)["strides"]
+        if str(stride) not in strides:
+            raise KeyError(f"no maps for beam_stride {stride} in case {self.name!r}")
+        maps: dict[str, Any] = strides[str(stride)]
+        return maps
+
+    def expected(self, stride: int = 1) -> FloatArray:
+        """The map ``build_map`` gives with ``beam_stride`` ``stride`` (of :func:`beam_strides`)."""
+        return stored_grid(self._maps(stride)["expected"], self.grid.shape)
+
+    def variants(self, stride: int = 1) -> dict[str, FloatArray]:
+        """The maps typical wrong answers give with ``stride``, by mistake, in hint order."""
+        expected = self.expected(stride)
+        raw = self._maps(stride)["variants"]
+        return {name: stored_changes(m, expected) for name, m in raw.items()}
+
+
+def beam_strides(name: str) -> tuple[int, ...]:
+    """The beam strides the ``build_map`` case ``name`` is checked with (see BEAM_STRIDES)."""
+    return BEAM_STRIDES.get(name, (1,))
 
 
 def log_case(name: str) -> LogCase:
     """A stored ``build_map`` case by name (``"one_scan"``, ``"sequence"``, ...)."""
-    cases = fixture()["build_map"]
-    if name not in cases:
-        raise KeyError(f"no build_map case {name!r} in {FIXTURE} (known: {sorted(cases)})")
-    return LogCase(name, cases[name])
+    return LogCase(name, stored_case(FIXTURE, "build_map", name))

@@ -1,30 +1,42 @@
 """Public checks of ``prob_to_logodds`` and ``logodds_to_prob`` (notebook 02).
 
 Known values, properties (increasing, odd about 0.5, each the other's inverse), shapes and
-lists, no side effects, bad probabilities, and no overflow for huge log-odds. Also the result
-validation that :mod:`~labkit.checks.occupancy_mapping.sensor_model` shares.
+lists, no side effects, bad probabilities, and no overflow for huge log-odds. The probabilities
+of the two fixed arrays of log-odds (:data:`L2P_STABLE`, :data:`L2P_GRID`) are stored in the
+derived fixture. Also the result validation that
+:mod:`~labkit.checks.occupancy_mapping.sensor_model` shares.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash, quiet_call, returned_none
-from labkit.checks.occupancy_mapping.cases import FloatArray, Fn, fixture, floats
+from labkit.checks.fixtures import derived_case, stored_floats
+from labkit.checks.helpers import (
+    Text,
+    crash,
+    expect_array,
+    quiet_call,
+    returned_none,
+    strict_call,
+)
+from labkit.checks.occupancy_mapping.cases import FloatArray, Fn, fixture
 from labkit.checks.recurring import expect_unchanged, expect_value_error
 
+L2P_STABLE = np.array([-1000.0, -800.0, -40.0, 40.0, 710.0, 1000.0, 1e300, -1e300])
+"""Huge log-odds: np.exp overflows on some of them (their probabilities are stored)."""
+L2P_GRID = np.linspace(-30.0, 30.0, 201)
+"""201 log-odds of the properties check (their probabilities are stored)."""
 
-def _strict(fn: Fn, *args: Any) -> Any:
-    """Call ``fn`` with numpy's floating-point warnings turned into errors."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)
-        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-            return fn(*args)
+
+def _stored_probabilities(name: str, **inputs: FloatArray) -> FloatArray:
+    case = derived_case("occupancy_mapping", "logodds_to_prob", name, **inputs)
+    return stored_floats(case["expected"])
 
 
 # ---------------------------------------------------------------------------- prob_to_logodds
@@ -50,22 +62,50 @@ def _p2l_hint(p: FloatArray, got: FloatArray) -> str:
 
 def array_result(got: Any, shown: Any, expected: FloatArray) -> FloatArray:
     """The returned array as float64 of ``expected``'s shape, or a Mismatch naming what is wrong."""
-    returned_none(got, shown, expected)
-    if not isinstance(got, np.ndarray):
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"for an array input, return a numpy array (yours is a {type(got).__name__})",
-        )
-    if got.shape != expected.shape:
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return an array of the input's shape {expected.shape}, not {got.shape}",
-        )
-    return got.astype(np.float64)
+    result: FloatArray = expect_array(
+        got,
+        shown,
+        expected,
+        not_array="for an array input, return a numpy array (yours is a {type})",
+        shape=expected.shape,
+        wrong_shape="return an array of the input's shape {shape}, not {found}",
+        as_dtype=np.float64,
+    )
+    return result
+
+
+def _any_shape(
+    call: Callable[[Any], Any],
+    values: FloatArray,
+    expected: FloatArray,
+    row: int,
+    shown: tuple[Any, Any],
+    name: str,
+    texts: tuple[str, str],
+    hint_of: Callable[[FloatArray, FloatArray], str],
+) -> None:
+    """A (2, n) array and its row ``row`` as a list keep their shapes; the array is unchanged.
+
+    ``shown`` are the two calls' inputs as the report shows them; ``texts`` the hint when a
+    call crashes and the report's ``got`` when ``values`` changed (``{now}``: its values).
+    """
+    before = values.copy()
+    try:
+        got = array_result(call(values), shown[0], expected)
+        got_list = array_result(call(before[row].tolist()), shown[1], expected[row])
+    except (TypeError, ValueError) as exc:
+        raise Mismatch(before, expected, crash(exc), texts[0]) from None
+    expect_unchanged(
+        before,
+        values,
+        before,
+        name,
+        got=texts[1].format(now=values.tolist()),
+        hint="do not change the caller's array in place: compute a new array",
+    )
+    for g, e in ((got, expected), (got_list, expected[row])):
+        if not np.allclose(g, e, rtol=0, atol=1e-12):
+            raise Mismatch(before, expected, got, hint_of(before.ravel(), got.ravel()))
 
 
 def scalar_result(got: Any, shown: Any, expected: float) -> float:
@@ -84,7 +124,7 @@ def scalar_result(got: Any, shown: Any, expected: float) -> float:
 def check_p2l_known(fn: Fn) -> None:
     """Six probabilities, one call each (floats in, floats out)."""
     case = fixture()["prob_to_logodds"]
-    p, expected = floats(case["p"]), floats(case["expected"])
+    p, expected = stored_floats(case["p"]), stored_floats(case["expected"])
     got = np.array(
         [scalar_result(fn(float(x)), float(x), float(e)) for x, e in zip(p, expected, strict=True)]
     )
@@ -113,30 +153,21 @@ def check_p2l_properties(fn: Fn) -> None:
 def check_p2l_shapes(fn: Fn) -> None:
     """A (2, 3) array and a list."""
     case = fixture()["prob_to_logodds"]
-    p, expected = floats(case["p"]).reshape(2, 3), floats(case["expected"]).reshape(2, 3)
-    before = p.copy()
-    try:
-        got = array_result(fn(p), p, expected)
-        got_list = array_result(fn(before[0].tolist()), before[0].tolist(), expected[0])
-    except (TypeError, ValueError) as exc:
-        raise Mismatch(
-            before,
-            expected,
-            crash(exc),
+    p = stored_floats(case["p"]).reshape(2, 3)
+    _any_shape(
+        fn,
+        p,
+        stored_floats(case["expected"]).reshape(2, 3),
+        0,
+        (p, p[0].tolist()),
+        "p",
+        (
             "p may be a float, an array of any shape or a list: convert with "
             "np.asarray(p, dtype=float) and use numpy functions (np.log), not math.log",
-        ) from None
-    expect_unchanged(
-        before,
-        p,
-        before,
-        "p",
-        got=f"p became {p.tolist()}",
-        hint="do not change the caller's array in place: compute a new array",
+            "p became {now}",
+        ),
+        _p2l_hint,
     )
-    for g, e in ((got, expected), (got_list, expected[0])):
-        if not np.allclose(g, e, rtol=0, atol=1e-12):
-            raise Mismatch(before, expected, got, _p2l_hint(before.ravel(), got.ravel()))
 
 
 @public_check(
@@ -194,10 +225,10 @@ def check_l2p_known(fn: Fn) -> None:
 )
 def check_l2p_stable(fn: Fn) -> None:
     """The numerically stable formula (no RuntimeWarning, every output in [0, 1])."""
-    lo = np.array([-1000.0, -800.0, -40.0, 40.0, 710.0, 1000.0, 1e300, -1e300])
-    expected = 1.0 / (1.0 + np.exp(-np.clip(lo, -700, 700)))
+    lo = L2P_STABLE
+    expected = _stored_probabilities("stable", logodds=lo)
     try:
-        got = _strict(fn, lo.copy())
+        got = strict_call(fn, lo.copy())
     except (FloatingPointError, RuntimeWarning) as exc:
         raise Mismatch(lo, expected, crash(exc), STABLE_HINT) from None
     got = array_result(got, lo, expected)
@@ -215,9 +246,9 @@ def check_l2p_stable(fn: Fn) -> None:
 )
 def check_l2p_properties(fn: Fn) -> None:
     """The inverse of the log-odds and its symmetry, on an array input."""
-    lo = np.linspace(-30.0, 30.0, 201)
+    lo = L2P_GRID
     shown = Text("l = np.linspace(-30, 30, 201)")
-    want = 1.0 / (1.0 + np.exp(-lo))
+    want = _stored_probabilities("grid")  # of L2P_GRID (201 values: not stored twice)
     got = array_result(quiet_call(fn, lo.copy()), shown, want)
     ok = (
         np.all((got >= 0) & (got <= 1))
@@ -234,27 +265,18 @@ def check_l2p_properties(fn: Fn) -> None:
 def check_l2p_shapes(fn: Fn) -> None:
     """A (2, 2) array and a list."""
     lo = np.array([[0.0, math.log(9)], [-math.log(9), math.log(3)]])
-    expected = np.array([[0.5, 0.9], [0.1, 0.75]])
     before = lo.copy()
-    try:
-        got = array_result(quiet_call(fn, lo), before, expected)
-        got_list = array_result(quiet_call(fn, before[1].tolist()), before[1], expected[1])
-    except (TypeError, ValueError) as exc:
-        raise Mismatch(
-            before,
-            expected,
-            crash(exc),
+    _any_shape(
+        lambda x: quiet_call(fn, x),
+        lo,
+        np.array([[0.5, 0.9], [0.1, 0.75]]),
+        1,
+        (before, before[1]),
+        "logodds",
+        (
             "logodds may be a float, an array of any shape or a list: convert with "
             "np.asarray(logodds, dtype=float) and use numpy functions (np.exp), not math.exp",
-        ) from None
-    expect_unchanged(
-        before,
-        lo,
-        before,
-        "logodds",
-        got=f"it became {lo.tolist()}",
-        hint="do not change the caller's array in place: compute a new array",
+            "it became {now}",
+        ),
+        _l2p_hint,
     )
-    for g, e in ((got, expected), (got_list, expected[1])):
-        if not np.allclose(g, e, rtol=0, atol=1e-12):
-            raise Mismatch(before, expected, got, _l2p_hint(before.ravel(), got.ravel()))

@@ -1,8 +1,9 @@
 """Public checks of ``integrate_scan`` (notebook 02), and the hints that name its mistakes.
 
 Each check compares the student's map with the ``expected_map`` of a stored case
-(:mod:`~labkit.checks.occupancy_mapping.cases`); :func:`_map_hint` then tries the case's stored
-mistakes and every derived variant of the beam model, so that the feedback can name the mistake.
+(:mod:`~labkit.checks.occupancy_mapping.cases`); :func:`_map_hint` then tries the maps of the
+case's own likely mistakes, the expected map transposed and flipped, and the stored maps of the
+typical mistakes, so that the feedback can name the mistake.
 """
 
 from __future__ import annotations
@@ -12,18 +13,17 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash, returned_none
+from labkit.checks.helpers import Text, crash, expect_array
 from labkit.checks.occupancy_mapping.cases import (
     ATOL,
     FloatArray,
     Fn,
     MapCase,
-    counts_map,
     expected_map,
     map_case,
+    mistake_maps,
 )
-from labkit.checks.recurring import expect_some_value_error
-from labkit.mapping import MappingParams
+from labkit.checks.recurring import expect_some_value_error, expect_unchanged
 
 SEED_UNCLEARED_HINT = (
     "the cells of earlier beams are updated again: trace each beam into a new, empty list. "
@@ -136,23 +136,6 @@ MAP_HINTS = {
         "fall inside the grid"
     ),
 }
-DERIVED = (
-    "hit_free",
-    "hit_both",
-    "no_return_hit",
-    "no_return_ignored",
-    "range_max_exclusive",
-    "beyond_usable_hit",
-    "beyond_usable_ignored",
-    "usable_range_exclusive",
-    "endpoint_excluded",
-    "robot_cell_skipped",
-    "seed_uncleared",
-    "duplicates_once",
-    "wrap_around",
-    "per_beam_clamp",
-    "no_clamp",
-)
 MAP_RULE = (
     "trace each beam with Bresenham from the robot's cell to its end cell: l_free for the cells "
     "before the end, l_occ for the hit cell (valid readings up to params.usable_range only); "
@@ -165,48 +148,34 @@ OUTSIDE_HINT = (
 
 
 def _map_result(got: Any, case: MapCase, expected: FloatArray) -> FloatArray:
-    shown = case.shown()
-    returned_none(got, shown, expected)
-    if not isinstance(got, np.ndarray):
-        raise Mismatch(shown, expected, got, f"return a numpy array, not a {type(got).__name__}")
-    if got.shape != expected.shape:
-        raise Mismatch(
-            shown,
-            expected,
-            got,
-            f"return the whole map, shape (height, width) = {expected.shape}, not {got.shape}",
-        )
-    if not np.issubdtype(got.dtype, np.floating):
-        raise Mismatch(shown, expected, got, f"return float64 log-odds, not {got.dtype}")
-    return got.astype(np.float64)
+    result: FloatArray = expect_array(
+        got,
+        case.shown(),
+        expected,
+        shape=expected.shape,
+        wrong_shape="return the whole map, shape (height, width) = {shape}, not {found}",
+        kind=np.floating,
+        wrong_kind="return float64 log-odds, not {dtype}",
+        as_dtype=np.float64,
+    )
+    return result
 
 
 def _map_hint(case: MapCase, got: FloatArray, expected: FloatArray) -> str:
     # the case's own stored mistakes first: a rotated robot's map can look transposed
-    hints = [
-        MAP_HINTS[name]
-        for name, counts in case.mistakes.items()
-        if np.allclose(got, counts_map(case, counts), atol=ATOL)
-    ]
-    if hints:
-        return hints[0]
+    for name, alt in mistake_maps(case, "likely_mistakes").items():
+        if np.allclose(got, alt, atol=ATOL):
+            return MAP_HINTS[name]
+    hints = []
     if expected.shape[0] == expected.shape[1] and np.allclose(got, expected.T, atol=ATOL):
         hints.append(MAP_HINTS["transposed"])
     if np.allclose(got, expected[::-1], atol=ATOL):
         hints.append(MAP_HINTS["y_flipped"])
-    for name in DERIVED:
-        try:
-            alt = expected_map(case, name)
-        except IndexError:
-            continue
-        if not np.allclose(alt, expected, atol=ATOL) and np.allclose(got, alt, atol=ATOL):
-            hints.append(MAP_HINTS[name])
-    default = MappingParams()
-    if case.params != default:
-        alt_case = MapCase.__new__(MapCase)
-        alt_case.__dict__.update(case.__dict__, params=default)
-        if np.allclose(got, expected_map(alt_case), atol=ATOL):
-            hints.append(MAP_HINTS["default_params"])
+    hints += [
+        MAP_HINTS[name]
+        for name, alt in mistake_maps(case, "variants").items()
+        if np.allclose(got, alt, atol=ATOL)
+    ]
     if len(hints) > 1:
         return "one of these: " + "; or ".join(hints)
     return hints[0] if hints else MAP_RULE
@@ -312,14 +281,17 @@ def check_scan_new_array(fn: Fn) -> None:
     case = map_case("clamp")
     args = case.args()
     got = fn(*args)
-    if got is args[0] or not np.array_equal(args[0], case.start):
-        raise Mismatch(
-            case.shown(),
-            Text("a new map; the input map left as it was"),
-            Text("the input map was changed in place"),
-            "work on a copy: out = np.array(logodds, dtype=float) (np.asarray does not copy), "
-            "then add to out and return it",
-        )
+    expect_unchanged(
+        case.start,
+        args[0],
+        case.shown(),
+        "logodds",
+        returned=got,
+        expected="a new map; the input map left as it was",
+        got="the input map was changed in place",
+        hint="work on a copy: out = np.array(logodds, dtype=float) (np.asarray does not copy), "
+        "then add to out and return it",
+    )
     _map_result(got, case, case.start)
 
 

@@ -1,20 +1,19 @@
-"""What the checks of every exercise of notebook 04 share: constants, calls, shapes, models.
+"""What the checks of every exercise of notebook 04 share: constants, calls, shapes, cases.
 
-:func:`log_gauss` and :func:`softmax` are the two formulas that the checks of more than one
-exercise compute expected values with (the IPS likelihood, normalised weights).
+The expected values of the fixed cases (log-likelihoods, normalised weights, poses, the moved
+particles of a filter step) and the values of typical mistakes are stored in
+``particle_filter.derived.json`` by the kit's fixture builder: :func:`stored` reads one case,
+checked against the inputs the check uses. No check computes an exercise's answer.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 from labkit.checks.core import Mismatch
-from labkit.checks.helpers import quiet_call, returned_none
+from labkit.checks.fixtures import derived_case
+from labkit.checks.helpers import FloatArray, Fn, as_float_array, quiet_call, returned_none
 
 __all__ = [
     "ATOL",
@@ -25,10 +24,8 @@ __all__ = [
     "Fn",
     "as_floats",
     "expect_shape",
-    "log_gauss",
     "quiet",
-    "softmax",
-    "wrap_angles",
+    "stored",
 ]
 
 PI = math.pi
@@ -39,28 +36,21 @@ ATOL = 1e-9
 P_MIN = 1e-4
 """A statistical check fails when its p-value is below this (fixed seeds: always the same)."""
 
-Fn = Callable[..., Any]
-FloatArray = NDArray[np.float64]
-
 
 def quiet(fn: Fn, *args: Any) -> Any:
     """``fn(*args)`` with numpy's floating-point warnings silenced: the check explains them."""
     return quiet_call(fn, *args, ignore=RuntimeWarning)
 
 
-def wrap_angles(a: Any) -> FloatArray:
-    """Angles wrapped to [-pi, pi)."""
-    w = np.mod(np.asarray(a, dtype=np.float64) + PI, TAU) - PI
-    return np.where(w >= PI, w - TAU, w)
+def stored(exercise: str, name: str, **inputs: Any) -> dict[str, Any]:
+    """A case of ``particle_filter.derived.json``, built from these ``inputs``."""
+    return derived_case("particle_filter", exercise, name, **inputs)
 
 
 def as_floats(got: Any, shown: Any, expected: Any, what: str) -> FloatArray:
     """``got`` as a float array, or a Mismatch saying what came back instead."""
     returned_none(got, shown, expected)
-    try:
-        return np.asarray(got, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise Mismatch(shown, expected, got, f"return {what}") from None
+    return as_float_array(got, shown, expected, f"return {what}")
 
 
 def expect_shape(
@@ -71,14 +61,3 @@ def expect_shape(
         raise Mismatch(
             shown, expected, got, f"return {what}, shape {shape}; yours has shape {arr.shape}"
         )
-
-
-def log_gauss(d2: FloatArray, dyaw: FloatArray, sxy: float, syaw: float) -> FloatArray:
-    """The log-likelihood without its constant, from squared distances and yaw differences."""
-    return -d2 / (2 * sxy**2) - dyaw**2 / (2 * syaw**2)
-
-
-def softmax(lw: FloatArray) -> FloatArray:
-    """Log-weights to weights that sum to 1, computed in log space."""
-    w = np.exp(lw - np.max(lw))
-    return w / w.sum()

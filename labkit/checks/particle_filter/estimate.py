@@ -1,13 +1,17 @@
-"""Public checks of ``estimate_pose`` (notebook 04): weighted means and a circular mean of yaw."""
+"""Public checks of ``estimate_pose`` (notebook 04): weighted means and a circular mean of yaw.
+
+The fixed cases are :data:`POSE_CASES`; their poses are stored in the derived fixture.
+"""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from labkit.angles import normalize_angle
 from labkit.checks.core import Mismatch, public_check
+from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import Text
 from labkit.checks.particle_filter.common import (
     PI,
@@ -16,9 +20,21 @@ from labkit.checks.particle_filter.common import (
     as_floats,
     expect_shape,
     quiet,
-    wrap_angles,
+    stored,
 )
 from labkit.checks.recurring import expect_unchanged
+
+_THREE = np.array([[0.0, 0.0, 0.1], [2.0, 0.0, 0.1], [0.0, 4.0, 0.1]])
+POSE_CASES = {
+    "weighted": (_THREE, np.array([0.5, 0.25, 0.25])),
+    "not_normalised": (_THREE, np.array([2.0, 1.0, 1.0])),
+    "across_pi": (np.array([[1.0, 1.0, PI - 0.1], [1.0, 1.0, -PI + 0.1]]), np.array([0.6, 0.4])),
+    "yaws": (
+        np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.5], [0.0, 0.0, -0.3], [0.0, 0.0, 2.9]]),
+        np.array([0.4, 0.3, 0.2, 0.1]),
+    ),
+}
+"""(particles, weights) of ``estimate_pose``'s checks, by case (their poses are stored)."""
 
 
 def _pose_call(fn: Fn, particles: FloatArray, w: FloatArray) -> tuple[FloatArray, Any, Text]:
@@ -40,19 +56,10 @@ def _pose_call(fn: Fn, particles: FloatArray, w: FloatArray) -> tuple[FloatArray
     return arr, got, shown
 
 
-def _circular_mean(yaw: FloatArray, w: FloatArray) -> float:
-    return math.atan2(float(np.sum(w * np.sin(yaw))), float(np.sum(w * np.cos(yaw))))
-
-
-def _compare_pose(fn: Fn, particles: FloatArray, w: FloatArray) -> None:
+def _compare_pose(fn: Fn, name: str) -> None:
+    particles, w = POSE_CASES[name]
+    want = stored_floats(stored("estimate_pose", name, particles=particles, weights=w)["pose"])
     g, got, shown = _pose_call(fn, particles, w)
-    want = np.array(
-        [
-            np.sum(w * particles[:, 0]) / w.sum(),
-            np.sum(w * particles[:, 1]) / w.sum(),
-            _circular_mean(particles[:, 2], w),
-        ]
-    )
     if not np.allclose(g[:2], want[:2], rtol=0, atol=1e-9):
         if np.allclose(g[:2], particles[:, :2].mean(axis=0), rtol=0, atol=1e-9):
             hint = (
@@ -64,7 +71,7 @@ def _compare_pose(fn: Fn, particles: FloatArray, w: FloatArray) -> None:
         else:
             hint = "x and y are the weighted means sum(w * x) / sum(w), sum(w * y) / sum(w)"
         raise Mismatch(shown, want, got, hint)
-    if not abs(float(wrap_angles(g[2] - want[2]))) <= 1e-9:
+    if not abs(float(normalize_angle(g[2] - want[2]))) <= 1e-9:
         yaw = particles[:, 2]
         if abs(g[2] - np.sum(w * yaw) / w.sum()) <= 1e-9:
             hint = (
@@ -87,9 +94,8 @@ def _compare_pose(fn: Fn, particles: FloatArray, w: FloatArray) -> None:
 )
 def check_pose_weighted(fn: Fn) -> None:
     """Three particles, weights 0.5, 0.25, 0.25: (0.5, 1.0, 0.1)."""
-    particles = np.array([[0.0, 0.0, 0.1], [2.0, 0.0, 0.1], [0.0, 4.0, 0.1]])
-    _compare_pose(fn, particles, np.array([0.5, 0.25, 0.25]))
-    _compare_pose(fn, particles, np.array([2.0, 1.0, 1.0]))  # not normalised: same pose
+    _compare_pose(fn, "weighted")
+    _compare_pose(fn, "not_normalised")  # the same pose
 
 
 @public_check(
@@ -98,14 +104,13 @@ def check_pose_weighted(fn: Fn) -> None:
 )
 def check_pose_circular(fn: Fn) -> None:
     """Yaws on both sides of +-pi, and an ordinary case."""
-    particles = np.array([[1.0, 1.0, PI - 0.1], [1.0, 1.0, -PI + 0.1]])
-    _compare_pose(fn, particles, np.array([0.6, 0.4]))
-    particles = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 1.5], [0.0, 0.0, -0.3], [0.0, 0.0, 2.9]])
-    _compare_pose(fn, particles, np.array([0.4, 0.3, 0.2, 0.1]))
+    _compare_pose(fn, "across_pi")
+    _compare_pose(fn, "yaws")
 
 
 @public_check("estimate_pose", "returns (x, y, yaw) with yaw in [-pi, pi); inputs unchanged")
 def check_pose_inputs(fn: Fn) -> None:
+    """Yaws near +-pi; the particles and the weights are not modified."""
     particles = np.array([[0.5, -1.0, 3.0], [0.7, -1.2, -3.0], [0.6, -0.8, 2.8]])
     w = np.array([0.2, 0.7, 0.1])
     p_in, w_in = particles.copy(), w.copy()

@@ -12,16 +12,15 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
+from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import Text
 from labkit.checks.particle_filter.common import (
-    PI,
     FloatArray,
     Fn,
     as_floats,
     expect_shape,
-    log_gauss,
     quiet,
-    wrap_angles,
+    stored,
 )
 from labkit.checks.recurring import expect_unchanged
 
@@ -59,6 +58,45 @@ IPS_OFFSETS = np.array(
     ]
 )
 """Particles minus the IPS reading in the Gaussian check (no yaw crosses +-pi)."""
+OTHER_SIGMAS = (0.5, 0.1)
+"""The second pair of sigmas of the Gaussian check (a constant cannot hide a sigma)."""
+PERFECT_OFFSETS = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, 0.2], [1.0, -1.0, 1.0]])
+"""Particles minus the reading in the perfect-particle check: the first one is the reading."""
+WRAP_IPS = np.array([0.0, 0.0, -3.1])
+WRAP_YAWS = np.array([-3.1, 3.1, 2.9, -2.8, 0.0, 1.0])
+"""The reading and the yaws of the particles (at its position) of the wrapped check."""
+MISTAKE_HINTS = {
+    "unwrapped": WRAP_HINT,
+    "seed_wrapped": SEED_WRAP_HINT,
+    "negated": (
+        "a farther particle must get a smaller log-likelihood: mind the minus sign. " + GAUSS_HINT
+    ),
+    "doubled": (
+        "your log-likelihoods are twice too steep: the Gaussian exponent has a factor 1/2, "
+        "-d^2 / (2 sigma^2)"
+    ),
+    "sigmas_not_squared": (
+        "divide the squared differences by the variances sigma^2, not by the standard "
+        "deviations sigma"
+    ),
+    "yaw_ignored": (
+        "your log-likelihood ignores the yaw: the IPS measures yaw too, add -dyaw^2 / (2 "
+        "sigma_yaw^2) with dyaw wrapped"
+    ),
+    "position_ignored": (
+        "your log-likelihood ignores the position: add -(dx^2 + dy^2) / (2 sigma_xy^2)"
+    ),
+    "sigma_xy_for_yaw": "use sigma_yaw for the yaw difference and sigma_xy for the position",
+    "sigma_yaw_for_xy": "use sigma_xy for the position and sigma_yaw for the yaw difference",
+}
+"""The hints of the stored mistakes' log-likelihoods (``clues["candidates"]``), tried in order
+(each up to an additive constant)."""
+
+
+def _ips_case(
+    name: str, offsets: FloatArray, sxy: float = SIGMA_XY, syaw: float = SIGMA_YAW
+) -> dict[str, Any]:
+    return stored("ips_likelihood", name, offsets=offsets, sigma_xy=sxy, sigma_yaw=syaw)
 
 
 def _ips_shown(particles: FloatArray, ips: FloatArray, sxy: float, syaw: float) -> Text:
@@ -89,22 +127,23 @@ def _const_offset(a: FloatArray, b: FloatArray) -> bool:
     return bool(np.all(np.isfinite(d))) and np.ptp(d) <= 1e-7 * (1.0 + np.max(np.abs(b)))
 
 
-def _ips_mistake(g: FloatArray, off: FloatArray, sxy: float, syaw: float) -> str:
-    """The likely mistake behind log-likelihoods ``g`` of particles at offsets ``off``."""
-    dx, dy, dyaw_raw = off.T
-    d2 = dx**2 + dy**2
-    dyaw = wrap_angles(dyaw_raw)
-    seed_dyaw = np.where(np.abs(dyaw_raw) >= PI, np.abs(dyaw_raw) - PI, np.abs(dyaw_raw))
-    right = log_gauss(d2, dyaw, sxy, syaw)
+def _ips_mistake(g: FloatArray, clues: dict[str, Any]) -> str:
+    """The likely mistake behind log-likelihoods ``g`` of a stored case, from its ``clues``.
+
+    ``clues`` (stored): ``right``, the right log-likelihoods (without a constant); ``perfect``,
+    which particles sit exactly at the reading; ``seed_weights``, the seed lab's weight with
+    the yaw difference wrapped, wrapped its way and not wrapped; ``candidates``, the
+    log-likelihoods of the mistakes of :data:`MISTAKE_HINTS`.
+    """
+    right = stored_floats(clues["right"])
     finite = np.isfinite(g)
     if not np.all(finite) or np.any(np.isnan(g)):
-        perfect = (d2 == 0) & (dyaw == 0)
+        perfect = np.array(clues["perfect"], dtype=bool)
         if np.any(np.isposinf(g) & perfect):
             return SEED_WEIGHT_HINT
         return "some log-likelihoods are nan or inf: " + GAUSS_HINT
     with np.errstate(all="ignore"):
-        for dyaw_try in (np.abs(dyaw), seed_dyaw, np.abs(dyaw_raw)):
-            seed = 1.0 / (np.sqrt(d2) + dyaw_try)
+        for seed in stored_floats(clues["seed_weights"]):
             ok = np.isfinite(seed)
             if np.any(ok) and (
                 _ratio_const(g[ok], seed[ok]) or _const_offset(g[ok], np.log(seed[ok]))
@@ -116,45 +155,9 @@ def _ips_mistake(g: FloatArray, off: FloatArray, sxy: float, syaw: float) -> str
                 "(-d^2 / (2 sigma^2) ...), without np.exp; logs add where likelihoods multiply, "
                 "and they do not underflow to 0"
             )
-    candidates = [
-        (log_gauss(d2, dyaw_raw, sxy, syaw), WRAP_HINT),
-        (log_gauss(d2, seed_dyaw, sxy, syaw), SEED_WRAP_HINT),
-        (
-            -right,
-            "a farther particle must get a smaller log-likelihood: mind the minus sign. "
-            + GAUSS_HINT,
-        ),
-        (
-            2 * right,
-            "your log-likelihoods are twice too steep: the Gaussian exponent has a "
-            "factor 1/2, -d^2 / (2 sigma^2)",
-        ),
-        (
-            -d2 / (2 * sxy) - dyaw**2 / (2 * syaw),
-            "divide the squared differences by the "
-            "variances sigma^2, not by the standard deviations sigma",
-        ),
-        (
-            -d2 / (2 * sxy**2),
-            "your log-likelihood ignores the yaw: the IPS measures yaw too, "
-            "add -dyaw^2 / (2 sigma_yaw^2) with dyaw wrapped",
-        ),
-        (
-            -(dyaw**2) / (2 * syaw**2),
-            "your log-likelihood ignores the position: add -(dx^2 + dy^2) / (2 sigma_xy^2)",
-        ),
-        (
-            -(d2 + dyaw**2) / (2 * sxy**2),
-            "use sigma_yaw for the yaw difference and sigma_xy for the position",
-        ),
-        (
-            -(dx**2 + dy**2 + dyaw**2) / (2 * syaw**2),
-            "use sigma_xy for the position and sigma_yaw for the yaw difference",
-        ),
-    ]
-    for values, hint in candidates:
-        if _const_offset(g, values):
-            return hint
+    for name, values in clues["candidates"].items():
+        if _const_offset(g, stored_floats(values)):
+            return MISTAKE_HINTS[name]
     return GAUSS_HINT
 
 
@@ -172,14 +175,14 @@ def _ratio_const(a: FloatArray, b: FloatArray) -> bool:
 )
 def check_ips_perfect_particle(fn: Fn) -> None:
     """The seed's 1 / (|dyaw| + d) divides by zero here."""
-    off = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.0, 0.2], [1.0, -1.0, 1.0]])
-    particles = IPS_POSE + off
+    clues = _ips_case("perfect_particle", PERFECT_OFFSETS)["clues"]
+    particles = IPS_POSE + PERFECT_OFFSETS
     g, got, shown = _ips_call(fn, particles, IPS_POSE, SIGMA_XY, SIGMA_YAW)
     expected = Text("finite values, the first one the largest")
     if not np.all(np.isfinite(g)):
-        raise Mismatch(shown, expected, got, _ips_mistake(g, off, SIGMA_XY, SIGMA_YAW))
+        raise Mismatch(shown, expected, got, _ips_mistake(g, clues))
     if not np.all(g[0] > g[1:]):
-        hint = _ips_mistake(g, off, SIGMA_XY, SIGMA_YAW)
+        hint = _ips_mistake(g, clues)
         if hint == GAUSS_HINT:
             hint = "the particle at the reading must be the most likely one: " + GAUSS_HINT
         raise Mismatch(shown, expected, got, hint)
@@ -193,18 +196,14 @@ def check_ips_perfect_particle(fn: Fn) -> None:
 def check_ips_gaussian(fn: Fn) -> None:
     """Seven particles around the reading; any additive constant is fine."""
     particles = IPS_POSE + IPS_OFFSETS
-    g, got, shown = _ips_call(fn, particles, IPS_POSE, SIGMA_XY, SIGMA_YAW)
-    d2 = IPS_OFFSETS[:, 0] ** 2 + IPS_OFFSETS[:, 1] ** 2
-    want = log_gauss(d2, IPS_OFFSETS[:, 2], SIGMA_XY, SIGMA_YAW)
-    if not _const_offset(g, want):
-        expected = Text(f"{np.round(want, 4).tolist()} + any constant")
-        raise Mismatch(shown, expected, got, _ips_mistake(g, IPS_OFFSETS, SIGMA_XY, SIGMA_YAW))
-    # another pair of sigmas, so that constants that hide a sigma cannot pass
-    g2, got2, shown2 = _ips_call(fn, particles, IPS_POSE, 0.5, 0.1)
-    want2 = log_gauss(d2, IPS_OFFSETS[:, 2], 0.5, 0.1)
-    if not _const_offset(g2, want2):
-        expected = Text(f"{np.round(want2, 4).tolist()} + any constant")
-        raise Mismatch(shown2, expected, got2, _ips_mistake(g2, IPS_OFFSETS, 0.5, 0.1))
+    # then another pair of sigmas, so that constants that hide a sigma cannot pass
+    for name, (sxy, syaw) in (("gaussian", (SIGMA_XY, SIGMA_YAW)), ("other_sigmas", OTHER_SIGMAS)):
+        case = _ips_case(name, IPS_OFFSETS, sxy, syaw)
+        g, got, shown = _ips_call(fn, particles, IPS_POSE, sxy, syaw)
+        want = stored_floats(case["want"])
+        if not _const_offset(g, want):
+            expected = Text(f"{np.round(want, 4).tolist()} + any constant")
+            raise Mismatch(shown, expected, got, _ips_mistake(g, case["clues"]))
 
 
 @public_check(
@@ -213,15 +212,13 @@ def check_ips_gaussian(fn: Fn) -> None:
 )
 def check_ips_wrapped(fn: Fn) -> None:
     """Particles at the reading's position, yaws on both sides of +-pi."""
-    ips = np.array([0.0, 0.0, -3.1])
-    yaws = np.array([-3.1, 3.1, 2.9, -2.8, 0.0, 1.0])
-    particles = np.column_stack([np.zeros(6), np.zeros(6), yaws])
-    g, got, shown = _ips_call(fn, particles, ips, SIGMA_XY, SIGMA_YAW)
-    off = particles - ips
-    want = log_gauss(np.zeros(6), wrap_angles(off[:, 2]), SIGMA_XY, SIGMA_YAW)
+    particles = np.column_stack([np.zeros(6), np.zeros(6), WRAP_YAWS])
+    g, got, shown = _ips_call(fn, particles, WRAP_IPS, SIGMA_XY, SIGMA_YAW)
+    case = _ips_case("wrapped", particles - WRAP_IPS)
+    want = stored_floats(case["want"])
     if not _const_offset(g, want):
         expected = Text(f"{np.round(want, 4).tolist()} + any constant")
-        raise Mismatch(shown, expected, got, _ips_mistake(g, off, SIGMA_XY, SIGMA_YAW))
+        raise Mismatch(shown, expected, got, _ips_mistake(g, case["clues"]))
 
 
 @public_check(

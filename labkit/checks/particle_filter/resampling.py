@@ -232,6 +232,7 @@ def check_wheel_spread(fn: Fn) -> None:
 
 @public_check("resampling_wheel", "draws from rng: the same seed gives the same indices")
 def check_wheel_rng(fn: Fn) -> None:
+    """Seeds 7, 7 and 8 on 30 random weights."""
     w = np.random.default_rng(6).dirichlet(np.ones(30))
     expect_uses_rng(lambda rng: quiet(fn, w.copy(), rng), Text(f"weights={_w_text(w)}"))
 
@@ -241,6 +242,7 @@ def check_wheel_rng(fn: Fn) -> None:
     "bad input: negative, nan or all-zero weights, and no weights, raise ValueError",
 )
 def check_wheel_bad_input(fn: Fn) -> None:
+    """Negative, nan, all-zero and no weights."""
     _bad_weights_check(fn)
 
 
@@ -283,6 +285,7 @@ def check_lv_indices(fn: Fn) -> None:
 
 @public_check("low_variance_resample", "equal weights: every particle is drawn exactly once")
 def check_lv_uniform(fn: Fn) -> None:
+    """Seven equal weights, ten seeds: a permutation of 0..6 each time."""
     n = 7
     w = np.full(n, 1.0 / n)
     for s in range(10):
@@ -302,6 +305,7 @@ def check_lv_uniform(fn: Fn) -> None:
     "each particle is drawn floor(N w) or ceil(N w) times (30 seeds)",
 )
 def check_lv_bounds(fn: Fn) -> None:
+    """Random weights of 25 particles, four weights, and four that do not sum to 1."""
     w = np.random.default_rng(8).dirichlet(np.full(25, 0.7))
     _lv_bounds_check(fn, w, range(30))
     _lv_bounds_check(fn, np.array([0.55, 0.3, 0.1, 0.05]), range(30, 60))
@@ -313,6 +317,7 @@ def check_lv_bounds(fn: Fn) -> None:
     "on average each particle is drawn N w times (400 calls); weight 0 is never drawn",
 )
 def check_lv_unbiased(fn: Fn) -> None:
+    """Mean counts of 400 calls within 5 standard errors of N w; zeros, first and last."""
     w = np.array([0.05, 0.33, 0.07, 0.25, 0.18, 0.12])
     calls = 400
     counts = _counts(fn, w, range(3000, 3000 + calls))
@@ -334,6 +339,7 @@ def check_lv_unbiased(fn: Fn) -> None:
 
 @public_check("low_variance_resample", "draws from rng: the same seed gives the same indices")
 def check_lv_rng(fn: Fn) -> None:
+    """Seeds 7, 7 and 8 on 30 random weights."""
     w = np.random.default_rng(6).dirichlet(np.ones(30))
     expect_uses_rng(lambda rng: quiet(fn, w.copy(), rng), Text(f"weights={_w_text(w)}"))
 
@@ -343,4 +349,5 @@ def check_lv_rng(fn: Fn) -> None:
     "bad input: negative, nan or all-zero weights, and no weights, raise ValueError",
 )
 def check_lv_bad_input(fn: Fn) -> None:
+    """Negative, nan, all-zero and no weights."""
     _bad_weights_check(fn)

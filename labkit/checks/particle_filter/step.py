@@ -1,7 +1,8 @@
 """Public checks of ``particle_filter_step`` (notebook 04): predict, weight, resample when due.
 
 The cases use noiseless motion (all alphas zero), so the moved particles are known exactly
-(:func:`_noiseless_move`), and readings chosen to keep or to collapse the effective sample size.
+(stored in the derived fixture, with the weights of the case that keeps its effective sample
+size high), and readings chosen to keep or to collapse the effective sample size.
 """
 
 from __future__ import annotations
@@ -11,17 +12,16 @@ from typing import Any
 
 import numpy as np
 
-from labkit.checks.core import KitError, Mismatch, public_check
+from labkit.checks.core import Mismatch, public_check
+from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import Text, returned_none
 from labkit.checks.particle_filter.common import (
     FloatArray,
     Fn,
     as_floats,
     expect_shape,
-    log_gauss,
     quiet,
-    softmax,
-    wrap_angles,
+    stored,
 )
 from labkit.checks.recurring import expect_unchanged, expect_uses_rng
 from labkit.filtering import FilterParams
@@ -42,6 +42,10 @@ ODOM_NOW = np.array([2.0 + 0.3 * math.cos(0.5), -1.0 + 0.3 * math.sin(0.5), 0.7]
 """0.3 m straight ahead of ODOM_PREV, then a 0.2 rad turn to the left."""
 
 NOISELESS = (0.0, 0.0, 0.0, 0.0)
+WEIGHTS_SIGMAS = (3.0, 3.0)
+"""sigma_xy and sigma_yaw of the no-resampling case: the weights change a little."""
+WEIGHTS_OFFSET = np.array([0.4, -0.3, 0.5])
+"""Its IPS reading, relative to the first moved particle."""
 PREDICT_HINT = (
     "predict first: move the particles with sample_motion_odometry(particles, odom_prev, "
     "odom_now, params.alphas, rng); with alphas 0 each particle moves exactly by the odometry "
@@ -59,19 +63,21 @@ ALWAYS_HINT = (
 )
 
 
-def _noiseless_move(p: FloatArray, prev: FloatArray, now: FloatArray) -> FloatArray:
-    """Every pose moved by the rigid odometry displacement, expressed in its own frame."""
-    c, s = math.cos(prev[2]), math.sin(prev[2])
-    dx, dy = now[0] - prev[0], now[1] - prev[1]
-    fwd, left = c * dx + s * dy, -s * dx + c * dy
-    ct, st = np.cos(p[:, 2]), np.sin(p[:, 2])
-    return np.column_stack(
-        [
-            p[:, 0] + ct * fwd - st * left,
-            p[:, 1] + st * fwd + ct * left,
-            wrap_angles(p[:, 2] + now[2] - prev[2]),
-        ]
+def _step_case() -> dict[str, Any]:
+    """The stored moved particles (``moved``) and the case that does not resample."""
+    return stored(
+        "particle_filter_step",
+        "noiseless",
+        particles=STEP_PARTICLES,
+        weights=STEP_WEIGHTS,
+        odom_prev=ODOM_PREV,
+        odom_now=ODOM_NOW,
     )
+
+
+def _moved() -> FloatArray:
+    """Every particle moved by the odometry displacement, expressed in its own frame."""
+    return stored_floats(_step_case()["moved"])
 
 
 def _step_shown(ips: Any, params: FilterParams) -> Text:
@@ -126,17 +132,9 @@ def _step_call(
     return p, w, got, shown
 
 
-def _moved_weights(
-    moved: FloatArray, prior: FloatArray, ips: FloatArray, sxy: float, syaw: float
-) -> FloatArray:
-    d2 = (moved[:, 0] - ips[0]) ** 2 + (moved[:, 1] - ips[1]) ** 2
-    lw = np.log(prior) + log_gauss(d2, wrap_angles(moved[:, 2] - ips[2]), sxy, syaw)
-    return softmax(lw)
-
-
 def _check_moved(p: FloatArray, got: Any, shown: Text) -> None:
     """A Mismatch naming the mistake unless ``p`` are the noiselessly moved particles."""
-    moved = _noiseless_move(STEP_PARTICLES, ODOM_PREV, ODOM_NOW)
+    moved = _moved()
     if np.allclose(p, moved, rtol=0, atol=1e-6):
         return
     if np.allclose(p, STEP_PARTICLES, rtol=0, atol=1e-9):
@@ -172,29 +170,25 @@ def check_step_predict(fn: Fn) -> None:
 )
 def check_step_weights(fn: Fn) -> None:
     """Sigmas of 3 m and 3 rad: the weights change a little, the ESS stays above N / 2."""
-    params = FilterParams(alphas=NOISELESS, sigma_xy=3.0, sigma_yaw=3.0)
-    moved = _noiseless_move(STEP_PARTICLES, ODOM_PREV, ODOM_NOW)
-    ips = moved[0] + np.array([0.4, -0.3, 0.5])
-    want = _moved_weights(moved, STEP_WEIGHTS, ips, params.sigma_xy, params.sigma_yaw)
-    if 1.0 / np.sum(want**2) < 0.8 * want.size:
-        raise KitError("check_step_weights: the case's ESS is too low; fix the case")
+    sxy, syaw = WEIGHTS_SIGMAS
+    params = FilterParams(alphas=NOISELESS, sigma_xy=sxy, sigma_yaw=syaw)
+    case = _step_case()["no_resampling"]  # its ESS is above 0.8 N (the builder makes sure)
+    ips = stored_floats(case["ips_pose"])
+    want = stored_floats(case["expected"])
     p, w, got, shown = _step_call(fn, ips, params)
     if np.allclose(w, 1.0 / w.size, rtol=0, atol=1e-12):
         raise Mismatch(shown, want, got, ALWAYS_HINT)
     _check_moved(p, got, shown)
     if np.allclose(w, want, rtol=1e-7, atol=1e-12):
         return
-    flat = np.full(w.size, 1.0 / w.size)
-    if np.allclose(w, _moved_weights(moved, flat, ips, 3.0, 3.0), rtol=1e-7, atol=1e-12):
+    if np.allclose(w, stored_floats(case["old_weights_forgotten"]), rtol=1e-7, atol=1e-12):
         hint = (
             "your new weights forget the old ones: multiply them, log w += log-likelihood "
             "(a step without resampling keeps the evidence of the earlier readings)"
         )
     elif np.allclose(w, STEP_WEIGHTS / STEP_WEIGHTS.sum(), rtol=1e-9, atol=1e-12):
         hint = "your weights did not change: weight the particles with ips_likelihood"
-    elif np.allclose(
-        w, _moved_weights(STEP_PARTICLES, STEP_WEIGHTS, ips, 3.0, 3.0), rtol=1e-7, atol=1e-12
-    ):
+    elif np.allclose(w, stored_floats(case["weighted_before_moving"]), rtol=1e-7, atol=1e-12):
         hint = (
             "you weight the particles before moving them: predict first, then weight the "
             "moved particles with the reading taken now"
@@ -213,7 +207,7 @@ def check_step_weights(fn: Fn) -> None:
 )
 def check_step_resamples(fn: Fn) -> None:
     """A sharp reading (sigmas 0.02) on particle 0: every particle becomes particle 0."""
-    moved = _noiseless_move(STEP_PARTICLES, ODOM_PREV, ODOM_NOW)
+    moved = _moved()
     n = moved.shape[0]
     for resampler in ("low_variance", "wheel"):
         params = FilterParams(alphas=NOISELESS, sigma_xy=0.02, sigma_yaw=0.02, resampler=resampler)
@@ -245,6 +239,7 @@ def check_step_resamples(fn: Fn) -> None:
     "particle_filter_step", "no IPS reading (ips_pose=None): predict only, nothing resampled"
 )
 def check_step_no_reading(fn: Fn) -> None:
+    """Alphas 0 and no reading: the moved particles, the weights normalised."""
     params = FilterParams(alphas=NOISELESS)
     p, w, got, shown = _step_call(fn, None, params)
     _check_moved(p, got, shown)
@@ -263,6 +258,7 @@ def check_step_no_reading(fn: Fn) -> None:
     "particle_filter_step", "draws from rng (same seed, same result); the inputs are unchanged"
 )
 def check_step_rng_and_inputs(fn: Fn) -> None:
+    """Seeds 7, 7 and 8; every array argument unchanged, with and without resampling."""
     params = FilterParams(sigma_xy=0.3, sigma_yaw=0.2)
     ips = np.array([1.4, 1.1, 0.3])
     shown = _step_shown(ips, params)

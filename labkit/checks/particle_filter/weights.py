@@ -1,4 +1,8 @@
-"""Public checks of ``normalize_log_weights`` and ``effective_sample_size`` (notebook 04)."""
+"""Public checks of ``normalize_log_weights`` and ``effective_sample_size`` (notebook 04).
+
+The fixed cases are :data:`NORMALIZE_CASES` and :data:`ESS_CASES`; their weights and effective
+sample sizes are stored in the derived fixture.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
+from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import Text, returned_none
 from labkit.checks.particle_filter.common import (
     FloatArray,
@@ -15,9 +20,34 @@ from labkit.checks.particle_filter.common import (
     as_floats,
     expect_shape,
     quiet,
-    softmax,
+    stored,
 )
 from labkit.checks.recurring import expect_rejection, expect_unchanged
+
+NORMALIZE_CASES = {
+    "small": np.log([1.0, 2.0, 3.0, 4.0]),
+    "uniform": np.full(5, -2.5),
+    "below_exp_range": np.array([-1000.0, -1001.0, -1002.0, -1005.0]),
+    "above_exp_range": np.array([1000.0, 999.0, 1000.5]),
+    "far_apart": np.array([-1e4, -1e4 - 3.0, -2e4]),
+    "minus_inf": np.array([-np.inf, 0.0, math.log(3.0)]),
+    "one": np.array([-7.25]),
+}
+"""The log-weights of ``normalize_log_weights``' checks, by case (their weights are stored)."""
+
+ESS_CASES = {
+    "uniform": np.full(8, 1 / 8),
+    "one_particle": np.array([1.0, 0, 0, 0]),
+    "two_halves": np.array([0.5, 0.5, 0, 0]),
+    "tenths": np.array([0.1, 0.2, 0.3, 0.4]),
+    "ones": np.ones(4),
+    "twos": np.array([2.0, 2.0, 0.0, 0.0]),
+    "unnormalised": np.array([3.0, 1.0, 1.0, 5.0]),
+    "inputs": np.array([0.25, 0.25, 0.5]),
+}
+"""The weights of ``effective_sample_size``' checks, by case. Stored for each: ``normalised``,
+the ESS of ``w / w.sum()``; ``reciprocal``, 1 / sum(w^2) (the ESS of weights that sum to 1);
+``ratio``, (sum w)^2 / sum(w^2) (the ESS whatever the sum)."""
 
 # ----------------------------------------------------------------------------- normalize
 LOG_SPACE_HINT = (
@@ -27,18 +57,7 @@ LOG_SPACE_HINT = (
 )
 
 
-def _normalize_call(fn: Fn, lw: FloatArray) -> tuple[FloatArray, Any, Text]:
-    shown = Text(f"log_weights={lw.tolist()}")
-    n = lw.size
-    expected = softmax(lw)
-    got = quiet(fn, lw.copy())
-    arr = as_floats(got, shown, expected, f"a float array of {n} weights")
-    expect_shape(arr, (n,), shown, expected, got, "one weight per particle")
-    return arr, got, shown
-
-
-def _normalize_hint(lw: FloatArray, g: FloatArray) -> str:
-    want = softmax(lw)
+def _normalize_hint(lw: FloatArray, g: FloatArray, want: FloatArray) -> str:
     with np.errstate(all="ignore"):
         if np.any(np.isnan(g)) or np.any(np.isinf(g)):
             return LOG_SPACE_HINT
@@ -56,18 +75,23 @@ def _normalize_hint(lw: FloatArray, g: FloatArray) -> str:
     return "weights are exp(log_weights) / sum(exp(log_weights)), computed in log space"
 
 
-def _compare_weights(fn: Fn, lw: FloatArray) -> None:
-    g, got, shown = _normalize_call(fn, lw)
-    want = softmax(lw)
+def _compare_weights(fn: Fn, name: str) -> None:
+    lw = NORMALIZE_CASES[name]
+    want = stored_floats(stored("normalize_log_weights", name, log_weights=lw)["weights"])
+    shown = Text(f"log_weights={lw.tolist()}")
+    n = lw.size
+    got = quiet(fn, lw.copy())
+    g = as_floats(got, shown, want, f"a float array of {n} weights")
+    expect_shape(g, (n,), shown, want, got, "one weight per particle")
     if not np.allclose(g, want, rtol=1e-9, atol=1e-15):
-        raise Mismatch(shown, want, got, _normalize_hint(lw, g))
+        raise Mismatch(shown, want, got, _normalize_hint(lw, g, want))
 
 
 @public_check("normalize_log_weights", "log([1, 2, 3, 4]) gives the weights [0.1, 0.2, 0.3, 0.4]")
 def check_normalize_small(fn: Fn) -> None:
     """Exact small case, and a uniform one."""
-    _compare_weights(fn, np.log([1.0, 2.0, 3.0, 4.0]))
-    _compare_weights(fn, np.full(5, -2.5))
+    _compare_weights(fn, "small")
+    _compare_weights(fn, "uniform")
 
 
 @public_check(
@@ -76,9 +100,8 @@ def check_normalize_small(fn: Fn) -> None:
 )
 def check_normalize_extreme(fn: Fn) -> None:
     """Exp underflows below about -745 and overflows above about 709."""
-    _compare_weights(fn, np.array([-1000.0, -1001.0, -1002.0, -1005.0]))
-    _compare_weights(fn, np.array([1000.0, 999.0, 1000.5]))
-    _compare_weights(fn, np.array([-1e4, -1e4 - 3.0, -2e4]))
+    for name in ("below_exp_range", "above_exp_range", "far_apart"):
+        _compare_weights(fn, name)
 
 
 @public_check(
@@ -86,7 +109,7 @@ def check_normalize_extreme(fn: Fn) -> None:
 )
 def check_normalize_minus_inf(fn: Fn) -> None:
     """[-inf, 0, log 3] -> [0, 0.25, 0.75]."""
-    _compare_weights(fn, np.array([-np.inf, 0.0, math.log(3.0)]))
+    _compare_weights(fn, "minus_inf")
 
 
 @public_check(
@@ -94,7 +117,7 @@ def check_normalize_minus_inf(fn: Fn) -> None:
 )
 def check_normalize_inputs(fn: Fn) -> None:
     """The caller's log-weights stay as they were (N = 1 works too)."""
-    _compare_weights(fn, np.array([-7.25]))
+    _compare_weights(fn, "one")
     lw = np.array([-1000.0, -1001.0, -999.5])
     before = lw.copy()
     quiet(fn, lw)
@@ -116,9 +139,15 @@ def check_normalize_bad_input(fn: Fn) -> None:
 
 
 # ----------------------------------------------------------------------------- ESS
-def _ess_call(fn: Fn, w: FloatArray) -> tuple[float, Any, Text]:
+def _ess_case(name: str) -> tuple[FloatArray, dict[str, Any]]:
+    w = ESS_CASES[name]
+    return w, stored("effective_sample_size", name, weights=w)
+
+
+def _ess_call(fn: Fn, name: str) -> tuple[float, Any, Text, FloatArray, dict[str, Any]]:
+    w, case = _ess_case(name)
     shown = Text(f"weights={w.tolist()}")
-    want = 1.0 / np.sum((w / w.sum()) ** 2)
+    want = np.float64(case["normalised"])
     got = quiet(fn, w.copy())
     returned_none(got, shown, want)
     if np.ndim(got) != 0:
@@ -130,7 +159,7 @@ def _ess_call(fn: Fn, w: FloatArray) -> tuple[float, Any, Text]:
             f"{np.shape(got)}: np.sum adds up the whole array",
         )
     try:
-        return float(got), got, shown
+        return float(got), got, shown, w, case
     except (TypeError, ValueError):
         raise Mismatch(shown, want, got, "return a float") from None
 
@@ -141,14 +170,9 @@ def _ess_call(fn: Fn, w: FloatArray) -> tuple[float, Any, Text]:
 )
 def check_ess_known(fn: Fn) -> None:
     """Normalised weights; ESS = 1 / sum(w^2)."""
-    for w in (
-        np.full(8, 1 / 8),
-        np.array([1.0, 0, 0, 0]),
-        np.array([0.5, 0.5, 0, 0]),
-        np.array([0.1, 0.2, 0.3, 0.4]),
-    ):
-        e, got, shown = _ess_call(fn, w)
-        want = 1.0 / np.sum(w**2)
+    for name in ("uniform", "one_particle", "two_halves", "tenths"):
+        e, got, shown, w, case = _ess_call(fn, name)
+        want = np.float64(case["reciprocal"])
         if abs(e - want) <= 1e-9 * want:
             continue
         if abs(e - np.sum(w**2)) <= 1e-12:
@@ -169,20 +193,21 @@ def check_ess_known(fn: Fn) -> None:
 )
 def check_ess_unnormalised(fn: Fn) -> None:
     """(sum w)^2 / sum(w^2): the ESS of the normalised weights."""
-    for w in (np.ones(4), np.array([2.0, 2.0, 0.0, 0.0]), np.array([3.0, 1.0, 1.0, 5.0])):
-        e, got, shown = _ess_call(fn, w)
-        want = float(np.sum(w) ** 2 / np.sum(w**2))
+    for name in ("ones", "twos", "unnormalised"):
+        e, got, shown, _, case = _ess_call(fn, name)
+        want = float(case["ratio"])
         if abs(e - want) > 1e-9 * want:
             hint = "normalise the weights first (w / w.sum()), then 1 / sum(w^2)"
-            if abs(e - 1.0 / np.sum(w**2)) > 1e-9 * want:
+            if abs(e - case["reciprocal"]) > 1e-9 * want:
                 hint = "the effective sample size of w is (sum w)^2 / sum(w^2)"
             raise Mismatch(shown, want, got, hint)
 
 
 @public_check("effective_sample_size", "returns one float; the weights are unchanged")
 def check_ess_inputs(fn: Fn) -> None:
-    w = np.array([0.25, 0.25, 0.5])
-    before = w.copy()
+    """Weights [0.25, 0.25, 0.5], not modified; one float back."""
+    before = ESS_CASES["inputs"]
+    w = before.copy()
     quiet(fn, w)
     expect_unchanged(before, w, Text(f"weights={before.tolist()}"), "weights")
-    _ess_call(fn, before)
+    _ess_call(fn, "inputs")

@@ -24,20 +24,10 @@ True
 from labkit.checks.robot_world import angles  # noqa: F401  (registers the checks of wrap_angle)
 from labkit.checks.robot_world.scans import (
     FIXTURE,
-    FIXTURES_DIR,
     MISTAKE_HINTS,
-    FixtureError,
     ScanCase,
     load_fixture,
     scan_case,
 )
 
-__all__ = [
-    "FIXTURE",
-    "FIXTURES_DIR",
-    "MISTAKE_HINTS",
-    "FixtureError",
-    "ScanCase",
-    "load_fixture",
-    "scan_case",
-]
+__all__ = ["FIXTURE", "MISTAKE_HINTS", "ScanCase", "load_fixture", "scan_case"]

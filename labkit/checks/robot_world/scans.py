@@ -8,27 +8,19 @@ read into :class:`ScanCase`; each also lists what typical wrong answers give, by
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from labkit.checks import helpers
+from labkit.checks import fixtures
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import FIXTURES_DIR, FixtureError, Text, angle_text, returned_none
+from labkit.checks.fixtures import FIXTURES_DIR, stored_case, stored_floats
+from labkit.checks.helpers import Fn, Text, angle_text, as_float_array, returned_none
 from labkit.checks.recurring import expect_unchanged
 
-__all__ = [
-    "FIXTURE",
-    "FIXTURES_DIR",
-    "MISTAKE_HINTS",
-    "FixtureError",
-    "ScanCase",
-    "load_fixture",
-    "scan_case",
-]
+__all__ = ["FIXTURE", "MISTAKE_HINTS", "ScanCase", "load_fixture", "scan_case"]
 
 FIXTURE = FIXTURES_DIR / "robot_world.json"
 """The hand-computed cases of notebook 00's checks."""
@@ -36,8 +28,6 @@ FIXTURE = FIXTURES_DIR / "robot_world.json"
 PI = math.pi
 ATOL = 1e-9
 """Absolute tolerance of every comparison here, in metres."""
-
-Fn = Callable[..., Any]
 
 
 SKIP_HINT = (
@@ -91,12 +81,7 @@ def load_fixture(path: Path | None = None) -> dict[str, Any]:
     FixtureError
         When the file is missing or not valid JSON; the message says where it was looked for.
     """
-    return helpers.load_fixture(FIXTURE if path is None else path)
-
-
-def _float(value: float | str) -> float:
-    """A stored number; the strings ``"nan"``, ``"inf"``, ``"-inf"`` stand for those floats."""
-    return float(value)
+    return fixtures.load_fixture(FIXTURE if path is None else path)
 
 
 class ScanCase:
@@ -120,7 +105,7 @@ class ScanCase:
     def __init__(self, name: str, raw: dict[str, Any]) -> None:
         self.name = name
         self.comment: str = raw["comment"]
-        self.ranges = np.array([_float(v) for v in raw["ranges"]], dtype=np.float64)
+        self.ranges = stored_floats(raw["ranges"])
         self.pose = np.array(raw["pose"], dtype=np.float64)
         self.angle_min = float(raw["angle_min"])
         self.angle_increment = float(raw["angle_increment"])
@@ -163,22 +148,14 @@ def _num(v: float) -> str:
 
 def scan_case(name: str) -> ScanCase:
     """A stored ``scan_to_points`` case by name (``"origin"``, ``"turned_pose"``, ...)."""
-    cases = load_fixture()["scan_to_points"]
-    if name not in cases:
-        raise KeyError(f"no scan_to_points case {name!r} in {FIXTURE} (known: {sorted(cases)})")
-    return ScanCase(name, cases[name])
+    return ScanCase(name, stored_case(FIXTURE, "scan_to_points", name))
 
 
 def _points(got: Any, case: ScanCase) -> NDArray[np.float64]:
     """The returned points as a float array of shape (m, 2), or a Mismatch naming the shape."""
     shown, expected = case.shown(), case.expected
     returned_none(got, shown, expected)
-    try:
-        arr = np.asarray(got, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise Mismatch(
-            shown, expected, got, "return a numpy array of floats, shape (k, 2)"
-        ) from None
+    arr = as_float_array(got, shown, expected, "return a numpy array of floats, shape (k, 2)")
     k = expected.shape[0]
     if arr.ndim == 2 and arr.shape[1] == 2:
         if arr.shape[0] == 2 and k == 2 and not np.allclose(arr, expected, atol=ATOL):
