@@ -82,13 +82,13 @@ def normalize_angle_stable(angle: ArrayLike) -> NDArray[np.float64]:
     Parameters
     ----------
     angle : array_like of float
-        Angles in radians, any shape.
+        Recorded angles, radians, of any shape (a NaN stays NaN).
 
     Returns
     -------
     ndarray of float64
-        Same shape as ``angle``: each value in ``[-pi, pi)``, the input itself where it already
-        was.
+        The input itself where it was in ``[-pi, pi)`` already, else :func:`normalize_angle`
+        of it; same shape as ``angle``.
 
     Examples
     --------

@@ -96,12 +96,10 @@ def read_log_file(path: str | os.PathLike[str], build: Callable[..., T]) -> T:
     Raises
     ------
     FileNotFoundError
-        If ``path`` does not exist.
+        When there is no file at ``path``.
     LogFormatError
-        Naming the file and the field, if the file is not a zip archive or is truncated or
-        corrupt, has an unknown ``format_version``, misses a key or has unexpected ones, holds an
-        object (pickled) array or an array of the wrong dtype, its JSON is malformed, or
-        ``build`` rejects the content.
+        For each problem :func:`labkit.world.log.load_log` lists, or a malformed JSON member;
+        the message starts with ``load_log('<path>')`` and names the member at fault.
     """
     path = Path(path)
     where = f"load_log({str(path)!r})"

@@ -1,19 +1,17 @@
-"""Tests for labkit.world.log: the RunLog type, its views, and the names the module exports.
+"""Tests for labkit.world.log: the RunLog type and its views.
 
 The checks a RunLog passes are tested in test_log_streams.py, its ``.npz`` file in
-test_log_file.py.
+test_log_file.py, the names the module re-exports in test_facades.py.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 
 import numpy as np
 import pytest
 from log_samples import full_log
 
-from labkit.world import log as log_module
 from labkit.world.log import RunLog
 
 # ---------------------------------------------------------------- construction
@@ -189,25 +187,7 @@ def test_pose_at_duplicate_times_at_end():
 # ---------------------------------------------------------------- storage
 
 
-# ---------------------------------------------------------------- the module's names
-
-# The public names of labkit.world.log before it was split, and where each now lives.
-HOMES = {
-    "RunLog": "labkit.world.log",
-    "load_log": "labkit.world.log",
-    "save_log": "labkit.world.log",
-    "FORMAT_VERSION": "labkit.world.log_file",
-    "LogFormatError": "labkit.world.log_file",
-}
-
-
-def test_public_names_are_unchanged():
-    assert sorted(log_module.__all__) == sorted(HOMES)
-
-
-@pytest.mark.parametrize(("name", "home"), sorted(HOMES.items()))
-def test_each_name_is_the_object_of_its_home_module(name, home):
-    assert getattr(log_module, name) is getattr(importlib.import_module(home), name)
+# ---------------------------------------------------------------- where it is defined
 
 
 def test_runlog_is_defined_in_the_module_the_grader_names():

@@ -6,13 +6,22 @@ tmp_path and check that the error names the file, the field and what was found.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 
 import numpy as np
 import pytest
-from world_docs import DELETE, append_to, load_error, mini_world, rename_at, set_at, write
+from world_docs import (
+    DELETE,
+    append_to,
+    cases,
+    load_error,
+    mini_world,
+    mutated_error,
+    rename_at,
+    set_at,
+    write,
+)
 
 from labkit.world.worlds import (
     CircleObstacle,
@@ -154,14 +163,9 @@ BAD_FIELDS = [
 ]
 
 
-@pytest.mark.parametrize(
-    ("mutate", "field", "found"),
-    [pytest.param(m, f, x, id=i) for i, m, f, x in BAD_FIELDS],
-)
+@pytest.mark.parametrize(("mutate", "field", "found"), cases(BAD_FIELDS))
 def test_bad_field_is_reported_with_file_field_and_value(tmp_path, mutate, field, found):
-    d = copy.deepcopy(mini_world())
-    mutate(d)
-    path, msg = load_error(tmp_path, json.dumps(d, indent=1))  # NaN/Infinity become literals
+    path, msg = mutated_error(tmp_path, mutate)
     assert str(path) in msg
     assert f"'{field}'" in msg
     assert "expected" in msg

@@ -6,10 +6,8 @@ names the file and the fields involved.
 
 from __future__ import annotations
 
-import copy
-
 import pytest
-from world_docs import append_to, load_error, mini_world, set_at
+from world_docs import append_to, cases, load_error, mini_world, mutated_error, set_at
 
 from labkit.world.robot import RobotConfig
 from labkit.world.world_layout import DEFAULT_ROBOT_RADIUS
@@ -98,14 +96,9 @@ BAD_LAYOUTS = [
 ]
 
 
-@pytest.mark.parametrize(
-    ("mutate", "fields", "words"),
-    [pytest.param(m, f, x, id=i) for i, m, f, x in BAD_LAYOUTS],
-)
+@pytest.mark.parametrize(("mutate", "fields", "words"), cases(BAD_LAYOUTS))
 def test_bad_layout_is_reported_with_file_and_fields(tmp_path, mutate, fields, words):
-    d = copy.deepcopy(mini_world())
-    mutate(d)
-    path, msg = load_error(tmp_path, d)
+    path, msg = mutated_error(tmp_path, mutate)
     assert str(path) in msg
     for f in fields:
         assert f"'{f}'" in msg, msg

@@ -2,11 +2,13 @@
 
 :func:`mini_world` is a valid ``labkit-world/1`` document; the mutations (:func:`set_at`,
 :func:`rename_at`, :func:`append_to`) change one field of a copy, and :func:`load_error` writes
-the result to a file and returns the error :func:`labkit.world.worlds.load_world` raises.
+the result to a file and returns the error :func:`labkit.world.worlds.load_world` raises
+(:func:`mutated_error` does both); :func:`cases` turns a table of such cases into parameters.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -57,6 +59,18 @@ def load_error(tmp_path: Path, content: dict | str | bytes) -> tuple[Path, str]:
     with pytest.raises(WorldFormatError) as info:
         load_world(path)
     return path, str(info.value)
+
+
+def mutated_error(tmp_path: Path, mutate) -> tuple[Path, str]:
+    """The error of loading :func:`mini_world` after ``mutate`` changed a copy of it."""
+    d = copy.deepcopy(mini_world())
+    mutate(d)
+    return load_error(tmp_path, d)  # written with json.dumps: NaN/Infinity become literals
+
+
+def cases(table: list[tuple]) -> list:
+    """``pytest.param`` rows of a table ``[(id, *values), ...]``, for ``parametrize``."""
+    return [pytest.param(*values, id=name) for name, *values in table]
 
 
 def set_at(path: str, value):
