@@ -206,7 +206,7 @@ CATALOGUE: tuple[Exercise, ...] = (
         notebook="04_particle_filter",
         signature="(weights)",
         points=1,
-        summary="Effective sample size 1 / sum(w^2) of normalised weights.",
+        summary="Effective sample size (sum w)^2 / sum(w^2): the weights normalised first.",
     ),
     Exercise(
         name="resampling_wheel",
