@@ -16,22 +16,6 @@ from labkit.checks import (
     particle_filter,  # noqa: F401  (registers the checks of notebook 04)
     robot_world,  # noqa: F401  (registers the checks of notebook 00)
 )
-from labkit.checks.core import (
-    CheckReport,
-    KitError,
-    Mismatch,
-    check,
-    public_check,
-    registered,
-    run_checks,
-)
+from labkit.checks.core import CheckReport, KitError, Mismatch, check, registered, run_checks
 
-__all__ = [
-    "CheckReport",
-    "KitError",
-    "Mismatch",
-    "check",
-    "public_check",
-    "registered",
-    "run_checks",
-]
+__all__ = ["CheckReport", "KitError", "Mismatch", "check", "registered", "run_checks"]

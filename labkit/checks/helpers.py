@@ -8,7 +8,8 @@ module, on :mod:`labkit.checks.fixtures` (the stored cases) and on
 - texts for reports: :class:`Text` (a value shown verbatim), :func:`crash` (an exception as
   ``"ValueError: message"``), :func:`angle_text` (``-pi/2`` rather than ``-1.5708``);
 - calling the student's function: :func:`quiet_call` (numpy's warnings silenced),
-  :func:`strict_call` (numpy's warnings raised);
+  :func:`strict_call` (numpy's warnings raised), :func:`call_or_hint` (a crash on an input
+  of an unusual type or shape, explained);
 - what came back: :func:`returned_none` (the forgotten ``return``), :func:`as_float_array`
   (anything numeric, as floats) and :func:`expect_array` (a numpy array of the right shape and
   kind of dtype, each mistake with its own hint).
@@ -42,6 +43,7 @@ __all__ = [
     "Text",
     "angle_text",
     "as_float_array",
+    "call_or_hint",
     "crash",
     "expect_array",
     "quiet_call",
@@ -150,6 +152,52 @@ def quiet_call(fn: Fn, *args: Any, ignore: type[Warning] = Warning) -> Any:
         return fn(*args)
 
 
+def call_or_hint(
+    fn: Fn,
+    args: tuple[Any, ...],
+    shown: Any,
+    expected: Any,
+    hint: str,
+    errors: tuple[type[Exception], ...] = (TypeError, ValueError),
+) -> Any:
+    """``fn(*args)``; if it raises one of ``errors``, a Mismatch with ``hint`` instead.
+
+    For inputs a function must take but a first attempt often does not (a list, one value, an
+    array of another shape): the crash is the symptom, ``hint`` says what to change.
+
+    Parameters
+    ----------
+    fn : callable
+        The student's function.
+    args : tuple
+        Its arguments.
+    shown, expected : Any
+        The input and the expected value, as the report shows them.
+    hint : str
+        What to change.
+    errors : tuple of exception types
+        The crashes ``hint`` explains; any other exception propagates.
+
+    Returns
+    -------
+    Any
+        What ``fn`` returned.
+
+    Examples
+    --------
+    >>> import math
+    >>> try:
+    ...     call_or_hint(math.sqrt, ([4.0],), "[4.0]", 2.0, "take a list too")
+    ... except Mismatch as m:
+    ...     print(m.got, "|", m.hint)
+    TypeError: must be real number, not list | take a list too
+    """
+    try:
+        return fn(*args)
+    except errors as exc:
+        raise Mismatch(shown, expected, crash(exc), hint) from None
+
+
 def returned_none(got: Any, shown: Any, expected: Any) -> None:
     """A Mismatch naming the forgotten ``return`` when ``got`` is None.
 
@@ -203,10 +251,9 @@ def as_float_array(got: Any, shown: Any, expected: Any, hint: str) -> FloatArray
 
     Parameters
     ----------
-    got : Any
-        What the student's function returned.
-    shown, expected : Any
-        The input and the expected value, as the report shows them.
+    got, shown, expected : Any
+        What came back, and the input and the expected value as the report shows them (as
+        for :func:`returned_none`).
     hint : str
         The hint when ``got`` is not numeric (``"return a numpy array of floats"``).
 
@@ -248,10 +295,8 @@ def expect_array(
 
     Parameters
     ----------
-    got : Any
-        What the student's function returned.
-    shown, expected : Any
-        The input and the expected value, as the report shows them.
+    got, shown, expected : Any
+        As for :func:`returned_none`.
     not_array : str
         The hint when ``got`` is not a numpy array.
     shape : tuple of int, optional

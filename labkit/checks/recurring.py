@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch
-from labkit.checks.helpers import Text, crash, quiet_call
+from labkit.checks.helpers import Fn, Text, crash, quiet_call
 
 __all__ = [
     "RNG_DIFFERENT_HINT",
@@ -48,8 +48,6 @@ __all__ = [
     "same_result",
     "seeded_runs",
 ]
-
-Fn = Callable[..., Any]
 
 
 # -------------------------------------------------------------------- the input is unchanged
@@ -350,11 +348,7 @@ def expect_some_value_error(fn: Fn, args: tuple[Any, ...], shown: Any, hint: str
     hint : str
         The hint when it returns (shown as "no error") or raises another exception.
     """
-    outcome = call_on_bad_input(fn, args)
-    if isinstance(outcome, ValueError):
-        return
-    got = crash(outcome) if isinstance(outcome, Exception) else Text("no error")
-    raise Mismatch(shown, Text("ValueError"), got, hint)
+    _refused(fn, args, shown, (hint, hint), returned_shown=False)
 
 
 def expect_rejection(
@@ -367,32 +361,43 @@ def expect_rejection(
 
     Parameters
     ----------
-    fn : callable
-    args : tuple
-        Arguments with something wrong in them.
-    shown : Any
-        The call's input, as the report shows it.
+    fn, args, shown
+        As for :func:`expect_some_value_error`.
     why : str
         What is wrong, to begin the hint: ``"a nan weight"``.
     ignore : type of Warning
         The warnings to silence, as for :func:`quiet_call`.
     """
+    hints = (
+        f"{why}: raise ValueError with a message naming the argument, what was expected "
+        "and what was found, instead of letting another error escape",
+        f'{why}: check the input first, e.g. `if ...: raise ValueError(f"... found {{...}}")`',
+    )
+    _refused(fn, args, shown, hints, returned_shown=True, stub_passes=True, ignore=ignore)
+
+
+def _refused(
+    fn: Fn,
+    args: tuple[Any, ...],
+    shown: Any,
+    hints: tuple[str, str],
+    *,
+    returned_shown: bool,
+    stub_passes: bool = False,
+    ignore: type[Warning] = Warning,
+) -> None:
+    """The core of :func:`expect_some_value_error` and :func:`expect_rejection`.
+
+    ``hints`` are the hint when ``fn`` raises another exception and when it returns; the
+    report's ``got`` is what it returned (``returned_shown``) or ``"no error"``; with
+    ``stub_passes`` a ``NotImplementedError`` goes up to the runner (the stub).
+    """
     outcome = call_on_bad_input(fn, args, ignore=ignore)
     if isinstance(outcome, ValueError):
         return
-    if isinstance(outcome, NotImplementedError):
+    if stub_passes and isinstance(outcome, NotImplementedError):
         raise outcome
     if isinstance(outcome, Exception):
-        raise Mismatch(
-            shown,
-            Text("ValueError"),
-            crash(outcome),
-            f"{why}: raise ValueError with a message naming the argument, what was expected "
-            "and what was found, instead of letting another error escape",
-        )
-    raise Mismatch(
-        shown,
-        Text("ValueError"),
-        outcome.value,
-        f'{why}: check the input first, e.g. `if ...: raise ValueError(f"... found {{...}}")`',
-    )
+        raise Mismatch(shown, Text("ValueError"), crash(outcome), hints[0])
+    got = outcome.value if returned_shown else Text("no error")
+    raise Mismatch(shown, Text("ValueError"), got, hints[1])

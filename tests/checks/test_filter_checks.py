@@ -264,12 +264,6 @@ INIT_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(INIT_WRONG))
-def test_wrong_init_particles(variant: str) -> None:
-    fn, title, hint = INIT_WRONG[variant]
-    assert_fails_with(fn, "init_particles", title, hint)
-
-
 def ips_variant(dyaw="wrap", form="gauss"):
     def ips_likelihood(particles, ips_pose, sigma_xy, sigma_yaw):
         p = np.asarray(particles, dtype=float)
@@ -323,12 +317,6 @@ IPS_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(IPS_WRONG))
-def test_wrong_ips_likelihood(variant: str) -> None:
-    fn, title, hint = IPS_WRONG[variant]
-    assert_fails_with(fn, "ips_likelihood", title, hint)
-
-
 def norm_linear(log_weights):
     w = np.exp(log_weights)
     return w / w.sum()
@@ -369,24 +357,12 @@ NORM_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(NORM_WRONG))
-def test_wrong_normalize_log_weights(variant: str) -> None:
-    fn, title, hint = NORM_WRONG[variant]
-    assert_fails_with(fn, "normalize_log_weights", title, hint)
-
-
 ESS_WRONG = {
     "sum of squares": (lambda w: float(np.sum(np.square(w))), "uniform", "reciprocal"),
     "1 / sum(w)": (lambda w: float(1 / np.sum(w)), "uniform", "square each weight"),
     "not normalised": (lambda w: float(1 / np.sum(np.square(w))), "sum to 1", "normalise"),
     "an array": (lambda w: 1 / np.square(w).sum(keepdims=True), "uniform", "one number"),
 }
-
-
-@pytest.mark.parametrize("variant", sorted(ESS_WRONG))
-def test_wrong_effective_sample_size(variant: str) -> None:
-    fn, title, hint = ESS_WRONG[variant]
-    assert_fails_with(fn, "effective_sample_size", title, hint)
 
 
 def wheel_variant(take="index", length=0, modulo=0, as_float=False, validate=True, rng_use="rng"):
@@ -438,12 +414,6 @@ WHEEL_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(WHEEL_WRONG))
-def test_wrong_resampling_wheel(variant: str) -> None:
-    fn, title, hint = WHEEL_WRONG[variant]
-    assert_fails_with(fn, "resampling_wheel", title, hint)
-
-
 def lv_variant(pointers="one", normalise=True):
     def low_variance_resample(weights, rng):
         w = np.asarray(weights, dtype=float)
@@ -467,12 +437,6 @@ LV_WRONG = {
     "r = 0": (lv_variant(pointers="zero"), "on average", "biased"),
     "r = 0, rng": (lv_variant(pointers="zero"), "draws from rng", "does not use the rng"),
 }
-
-
-@pytest.mark.parametrize("variant", sorted(LV_WRONG))
-def test_wrong_low_variance_resample(variant: str) -> None:
-    fn, title, hint = LV_WRONG[variant]
-    assert_fails_with(fn, "low_variance_resample", title, hint)
 
 
 def pose_variant(xy="weighted", yaw="circular"):
@@ -501,12 +465,6 @@ POSE_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(POSE_WRONG))
-def test_wrong_estimate_pose(variant: str) -> None:
-    fn, title, hint = POSE_WRONG[variant]
-    assert_fails_with(fn, "estimate_pose", title, hint)
-
-
 STEP_WRONG = {
     "resamples always": (make_step(resample="always"), "high effective", "although the eff"),
     "resamples always, predict": (make_step(resample="always"), "noiseless", "although the eff"),
@@ -523,10 +481,25 @@ STEP_WRONG = {
 }
 
 
-@pytest.mark.parametrize("variant", sorted(STEP_WRONG))
-def test_wrong_particle_filter_step(variant: str) -> None:
-    fn, title, hint = STEP_WRONG[variant]
-    assert_fails_with(fn, "particle_filter_step", title, hint)
+WRONG = {
+    "init_particles": INIT_WRONG,
+    "ips_likelihood": IPS_WRONG,
+    "normalize_log_weights": NORM_WRONG,
+    "effective_sample_size": ESS_WRONG,
+    "resampling_wheel": WHEEL_WRONG,
+    "low_variance_resample": LV_WRONG,
+    "estimate_pose": POSE_WRONG,
+    "particle_filter_step": STEP_WRONG,
+}
+"""Each exercise's wrong answers: variant -> (function, part of the check's title, of the hint)."""
+
+
+@pytest.mark.parametrize(
+    ("name", "variant"), [(name, v) for name, table in WRONG.items() for v in sorted(table)]
+)
+def test_a_wrong_answer_fails_its_check_with_its_hint(name: str, variant: str) -> None:
+    fn, title, hint = WRONG[name][variant]
+    assert_fails_with(fn, name, title, hint)
 
 
 def test_reports_show_input_expected_got_and_hint() -> None:

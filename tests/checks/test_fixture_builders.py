@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import labkit.checks.occupancy_mapping as om
+import labkit.checks.occupancy_mapping.cases as om
 import solutions.motion_models as ref03
 import solutions.occupancy_mapping as ref02
 import solutions.particle_filter as ref04
@@ -35,6 +35,7 @@ from labkit.checks.fixtures import (
     stored_grid,
 )
 from labkit.checks.occupancy_mapping.build import BUILD_HINTS
+from labkit.checks.occupancy_mapping.logodds import L2P_GRID, L2P_STABLE
 from labkit.checks.occupancy_mapping.scans import MAP_HINTS
 from labkit.checks.particle_filter import estimate, likelihood, step, weights
 from labkit.filtering import FilterParams
@@ -154,7 +155,7 @@ def test_log_maps_are_the_references_and_their_mistakes_have_hints(name: str) ->
 
 def test_logodds_to_prob_values_are_the_references() -> None:
     stored = derived("occupancy_mapping")["logodds_to_prob"]
-    for name, lo in (("stable", om.logodds.L2P_STABLE), ("grid", om.logodds.L2P_GRID)):
+    for name, lo in (("stable", L2P_STABLE), ("grid", L2P_GRID)):
         want = stored_floats(stored[name]["expected"])
         np.testing.assert_allclose(want, ref02.logodds_to_prob(lo), rtol=1e-15, atol=1e-300)
     stable = stored_floats(stored["stable"]["expected"])

@@ -20,13 +20,14 @@ import numpy as np
 import pytest
 
 import labkit.checks.grids_and_bresenham as gb
-import labkit.checks.occupancy_mapping as om
+import labkit.checks.occupancy_mapping.cases as om
 import solutions.grids_and_bresenham as ref01
 import solutions.occupancy_mapping as ref02
 from autograder.fixture_builders.occupancy_mapping import log_map
 from labkit.checks import check, registered, run_checks
 from labkit.checks.core import CheckReport, Mismatch
 from labkit.checks.fixtures import load_fixture
+from labkit.checks.occupancy_mapping.scans import compare_scan
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
 
@@ -325,21 +326,18 @@ def _validate(*values: Any) -> list[int]:
 
 def bres_classic(x0, y0, x1, y1):
     """The textbook all-octant error-term loop (ties go towards the end of the line)."""
-    x0, y0, x1, y1 = _validate(x0, y0, x1, y1)
-    dx, sx = abs(x1 - x0), 1 if x0 < x1 else -1
-    dy, sy = -abs(y1 - y0), 1 if y0 < y1 else -1
-    err, cells = dx + dy, []
-    while True:
-        cells.append((x0, y0))
-        if x0 == x1 and y0 == y1:
-            return np.array(cells, dtype=np.int64)
-        e2 = 2 * err
-        if e2 >= dy:
-            err += dy
-            x0 += sx
-        if e2 <= dx:
-            err += dx
-            y0 += sy
+    x, y, x1, y1 = _validate(x0, y0, x1, y1)
+    dx, sx = abs(x1 - x), 1 if x < x1 else -1
+    dy, sy = -abs(y1 - y), 1 if y < y1 else -1
+    err, cells = dx + dy, [(x, y)]
+    while (x, y) != (x1, y1):
+        twice = 2 * err
+        if twice >= dy:  # a step along x
+            err, x = err + dy, x + sx
+        if twice <= dx:  # a step along y
+            err, y = err + dx, y + sy
+        cells.append((x, y))
+    return np.array(cells, dtype=np.int64)
 
 
 def bres_classic_fixed(x0, y0, x1, y1):
@@ -733,7 +731,7 @@ def test_leaving_the_map_without_dropping_cells_names_index_error() -> None:
         fn(*case.args())
     with pytest.raises(Mismatch, match="cells outside the grid must be dropped"):
         fn.__name__ = "integrate_scan"
-        om.scans.compare_scan(fn, "leaving_high")
+        compare_scan(fn, "leaving_high")
 
 
 def test_correct_integrate_scan_loop_passes() -> None:

@@ -13,14 +13,8 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.grids_and_bresenham.cases import (
-    Fn,
-    IntArray,
-    fixture_case,
-    int_cells,
-    name_mistake,
-)
-from labkit.checks.helpers import Text, returned_none
+from labkit.checks.grids_and_bresenham.cases import fixture_case, int_cells, name_mistake
+from labkit.checks.helpers import Fn, IntArray, Text, returned_none
 from labkit.checks.recurring import expect_value_error
 
 ALL_OCTANTS_HINT = (

@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.fixtures import FIXTURES_DIR, stored_case
-from labkit.checks.helpers import Fn, IntArray, expect_array
+from labkit.checks.helpers import IntArray, expect_array
 
-__all__ = ["ATOL", "FIXTURE", "Fn", "IntArray", "fixture_case", "int_cells", "name_mistake"]
+__all__ = ["ATOL", "FIXTURE", "fixture_case", "int_cells", "name_mistake"]
 
 FIXTURE = FIXTURES_DIR / "grids_and_bresenham.json"
 """The hand-computed cases of notebook 01's checks."""

@@ -14,15 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.grids_and_bresenham.cases import (
-    ATOL,
-    Fn,
-    IntArray,
-    fixture_case,
-    int_cells,
-    name_mistake,
-)
-from labkit.checks.helpers import Text, crash, expect_array
+from labkit.checks.grids_and_bresenham.cases import ATOL, fixture_case, int_cells, name_mistake
+from labkit.checks.helpers import Fn, IntArray, Text, call_or_hint, expect_array
 from labkit.checks.recurring import expect_unchanged, expect_value_error
 
 # ------------------------------------------------------------------------------ world_to_cell
@@ -55,6 +48,8 @@ W2C_HINTS = {
     ),
 }
 W2C_RULE = "[ix, iy] = floor((p - origin) / resolution), x first, one row per point"
+LAYOUT_ERRORS = (TypeError, ValueError, IndexError)
+"""What a function that handles only (n, 2) arrays raises on another layout."""
 
 
 def _w2c_compare(fn: Fn, case_name: str) -> None:
@@ -147,17 +142,16 @@ def check_w2c_shapes(fn: Fn) -> None:
     for points, expected, what in layouts:
         shown = Text(f"{what}: points={np.asarray(points).tolist()}, origin={o}, resolution={r}")
         before = np.array(points, copy=True)
-        try:
-            got = fn(points, np.array(o), r)
-        except (TypeError, ValueError, IndexError) as exc:
-            raise Mismatch(
-                shown,
-                expected,
-                crash(exc),
-                "points may have any shape (..., 2) and may be a list: convert with "
-                "np.asarray(points, dtype=float) and work on the last axis (p[..., 0], p[..., 1]) "
-                "or on whole arrays",
-            ) from None
+        got = call_or_hint(
+            fn,
+            (points, np.array(o), r),
+            shown,
+            expected,
+            "points may have any shape (..., 2) and may be a list: convert with "
+            "np.asarray(points, dtype=float) and work on the last axis (p[..., 0], p[..., 1]) "
+            "or on whole arrays",
+            LAYOUT_ERRORS,
+        )
         got = int_cells(got, shown, expected, None)
         if got.shape != expected.shape:
             raise Mismatch(
@@ -309,16 +303,15 @@ def check_c2w_shapes(fn: Fn) -> None:
     ]
     for c, origin, res, expected, what in layouts:
         shown = Text(f"{what}: cells={np.asarray(c).tolist()}, origin={origin}, resolution={res}")
-        try:
-            got = fn(c, origin, res)
-        except (TypeError, ValueError, IndexError) as exc:
-            raise Mismatch(
-                shown,
-                expected,
-                crash(exc),
-                "cells may have any shape (..., 2) and may be a list, origin a tuple: convert "
-                "with np.asarray(..., dtype=float) and compute on whole arrays",
-            ) from None
+        got = call_or_hint(
+            fn,
+            (c, origin, res),
+            shown,
+            expected,
+            "cells may have any shape (..., 2) and may be a list, origin a tuple: convert "
+            "with np.asarray(..., dtype=float) and compute on whole arrays",
+            LAYOUT_ERRORS,
+        )
         got = _float_points(got, shown, expected)
         if not np.allclose(got, expected, rtol=0, atol=ATOL):
             raise Mismatch(shown, expected, got, C2W_RULE)

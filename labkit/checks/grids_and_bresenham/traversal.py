@@ -12,14 +12,8 @@ from numpy.typing import NDArray
 
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import derived_case, stored_floats
-from labkit.checks.grids_and_bresenham.cases import (
-    Fn,
-    IntArray,
-    fixture_case,
-    int_cells,
-    name_mistake,
-)
-from labkit.checks.helpers import Text, returned_none
+from labkit.checks.grids_and_bresenham.cases import fixture_case, int_cells, name_mistake
+from labkit.checks.helpers import Fn, IntArray, Text, returned_none
 
 RANDOM_ORIGIN, RANDOM_RESOLUTION = np.array([-1.3, 0.4]), 0.37
 """The grid of the 100 random segments (drawn uniformly in [-4, 4]^2 with seed 104)."""

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from labkit.angles import normalize_angle
 from labkit.checks.core import Mismatch
-from labkit.checks.helpers import Text, angle_text, returned_none
+from labkit.checks.helpers import FloatArray, Fn, Text, angle_text, returned_none
 
 PI = math.pi
 R = 2.0 / PI
@@ -28,9 +26,6 @@ REL_TOL = 0.1
 samples (the standard error of a sample std is about std / sqrt(2 n), 1.1 % here)."""
 EXACT = 1e-9
 """A spread below this (m or rad) counts as no noise at all."""
-
-Fn = Callable[..., Any]
-FloatArray = NDArray[np.float64]
 
 
 # ------------------------------------------------------------------------------------- hints

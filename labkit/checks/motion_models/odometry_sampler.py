@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text
+from labkit.checks.helpers import Fn, Text
 from labkit.checks.motion_models.common import (
     BACKWARD_HINT,
     FRAME_HINT,
@@ -19,7 +19,6 @@ from labkit.checks.motion_models.common import (
     ODOM_WORLD_HINT,
     PI,
     SEED,
-    Fn,
     compare_poses,
     pose_text,
 )

@@ -10,7 +10,7 @@ import numpy as np
 
 from labkit.angles import normalize_angle
 from labkit.checks.core import Mismatch
-from labkit.checks.helpers import Text
+from labkit.checks.helpers import FloatArray, Fn, Text
 from labkit.checks.motion_models.common import (
     EXACT,
     GLOBAL_HINT,
@@ -23,8 +23,6 @@ from labkit.checks.motion_models.common import (
     SHARED_NOISE_HINT,
     STD_VS_VAR_HINT,
     ZERO_MEAN_HINT,
-    FloatArray,
-    Fn,
     as_poses,
     call_model,
     compare_poses,

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import public_check
-from labkit.checks.helpers import Text
+from labkit.checks.helpers import FloatArray, Fn, Text
 from labkit.checks.motion_models.common import (
     ARC_HINT,
     ARC_SWAP_HINT,
@@ -21,8 +21,6 @@ from labkit.checks.motion_models.common import (
     PI,
     TINY_OMEGA_HINT,
     WRAP_HINT,
-    FloatArray,
-    Fn,
     R,
     angle_shown,
     as_poses,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text
+from labkit.checks.helpers import Fn, Text
 from labkit.checks.motion_models.common import (
     ARC_HINT,
     ARC_SWAP_HINT,
@@ -21,7 +21,6 @@ from labkit.checks.motion_models.common import (
     SQRT2,
     WRAP_HINT,
     ZERO_MEAN_HINT,
-    Fn,
     R,
     angle_shown,
     compare_poses,

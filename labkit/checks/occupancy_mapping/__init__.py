@@ -36,26 +36,3 @@ from labkit.checks.occupancy_mapping import (  # noqa: F401  (each registers its
     scans,
     sensor_model,
 )
-from labkit.checks.occupancy_mapping.cases import (
-    FIXTURE,
-    LogCase,
-    MapCase,
-    beam_strides,
-    expected_map,
-    fixture,
-    log_case,
-    map_case,
-    mistake_maps,
-)
-
-__all__ = [
-    "FIXTURE",
-    "LogCase",
-    "MapCase",
-    "beam_strides",
-    "expected_map",
-    "fixture",
-    "log_case",
-    "map_case",
-    "mistake_maps",
-]

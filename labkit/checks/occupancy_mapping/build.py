@@ -10,15 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash, returned_none
-from labkit.checks.occupancy_mapping.cases import (
-    ATOL,
-    FloatArray,
-    Fn,
-    LogCase,
-    beam_strides,
-    log_case,
-)
+from labkit.checks.helpers import FloatArray, Fn, Text, crash, returned_none
+from labkit.checks.occupancy_mapping.cases import ATOL, LogCase, beam_strides, log_case
 from labkit.checks.recurring import expect_some_value_error, expect_value_error
 from labkit.world.log import RunLog
 

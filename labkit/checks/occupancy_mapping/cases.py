@@ -25,7 +25,7 @@ from labkit.checks.fixtures import (
     stored_floats,
     stored_grid,
 )
-from labkit.checks.helpers import FloatArray, Fn, Text
+from labkit.checks.helpers import FloatArray, Text
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
@@ -35,8 +35,6 @@ __all__ = [
     "ATOL",
     "BEAM_STRIDES",
     "FIXTURE",
-    "FloatArray",
-    "Fn",
     "LogCase",
     "MapCase",
     "beam_strides",

@@ -18,6 +18,8 @@ import numpy as np
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import derived_case, stored_floats
 from labkit.checks.helpers import (
+    FloatArray,
+    Fn,
     Text,
     crash,
     expect_array,
@@ -25,7 +27,7 @@ from labkit.checks.helpers import (
     returned_none,
     strict_call,
 )
-from labkit.checks.occupancy_mapping.cases import FloatArray, Fn, fixture
+from labkit.checks.occupancy_mapping.cases import fixture
 from labkit.checks.recurring import expect_unchanged, expect_value_error
 
 L2P_STABLE = np.array([-1000.0, -800.0, -40.0, 40.0, 710.0, 1000.0, 1e300, -1e300])
@@ -72,6 +74,23 @@ def array_result(got: Any, shown: Any, expected: FloatArray) -> FloatArray:
         as_dtype=np.float64,
     )
     return result
+
+
+def _known_values(
+    fn: Fn,
+    inputs: FloatArray,
+    expected: FloatArray,
+    hint_of: Callable[[FloatArray, FloatArray], str],
+) -> None:
+    """One call per value, a float in and a float out, each within 1e-12 of ``expected``."""
+    got = np.array(
+        [
+            scalar_result(fn(float(x)), float(x), float(e))
+            for x, e in zip(inputs, expected, strict=True)
+        ]
+    )
+    if not np.allclose(got, expected, rtol=0, atol=1e-12):
+        raise Mismatch(inputs, expected, got, hint_of(inputs, got))
 
 
 def _any_shape(
@@ -124,12 +143,7 @@ def scalar_result(got: Any, shown: Any, expected: float) -> float:
 def check_p2l_known(fn: Fn) -> None:
     """Six probabilities, one call each (floats in, floats out)."""
     case = fixture()["prob_to_logodds"]
-    p, expected = stored_floats(case["p"]), stored_floats(case["expected"])
-    got = np.array(
-        [scalar_result(fn(float(x)), float(x), float(e)) for x, e in zip(p, expected, strict=True)]
-    )
-    if not np.allclose(got, expected, rtol=0, atol=1e-12):
-        raise Mismatch(p, expected, got, _p2l_hint(p, got))
+    _known_values(fn, stored_floats(case["p"]), stored_floats(case["expected"]), _p2l_hint)
 
 
 @public_check(
@@ -210,12 +224,7 @@ def _l2p_hint(lo: FloatArray, got: FloatArray) -> str:
 def check_l2p_known(fn: Fn) -> None:
     """One call per value, floats in and out."""
     lo = np.array([0.0, math.log(9), -math.log(9), math.log(3), math.log(2 / 3)])
-    expected = np.array([0.5, 0.9, 0.1, 0.75, 0.4])
-    got = np.array(
-        [scalar_result(fn(float(x)), float(x), float(e)) for x, e in zip(lo, expected, strict=True)]
-    )
-    if not np.allclose(got, expected, rtol=0, atol=1e-12):
-        raise Mismatch(lo, expected, got, _l2p_hint(lo, got))
+    _known_values(fn, lo, np.array([0.5, 0.9, 0.1, 0.75, 0.4]), _l2p_hint)
 
 
 @public_check(

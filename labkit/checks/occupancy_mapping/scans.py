@@ -13,11 +13,9 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash, expect_array
+from labkit.checks.helpers import FloatArray, Fn, Text, crash, expect_array
 from labkit.checks.occupancy_mapping.cases import (
     ATOL,
-    FloatArray,
-    Fn,
     MapCase,
     expected_map,
     map_case,

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash
-from labkit.checks.occupancy_mapping.cases import ATOL, FloatArray, Fn
+from labkit.checks.helpers import FloatArray, Fn, Text, crash
+from labkit.checks.occupancy_mapping.cases import ATOL
 from labkit.checks.occupancy_mapping.logodds import array_result
 from labkit.checks.recurring import expect_unchanged
 

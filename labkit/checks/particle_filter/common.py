@@ -20,8 +20,6 @@ __all__ = [
     "PI",
     "P_MIN",
     "TAU",
-    "FloatArray",
-    "Fn",
     "as_floats",
     "expect_shape",
     "quiet",

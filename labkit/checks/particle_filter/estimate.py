@@ -12,16 +12,8 @@ import numpy as np
 from labkit.angles import normalize_angle
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
-from labkit.checks.helpers import Text
-from labkit.checks.particle_filter.common import (
-    PI,
-    FloatArray,
-    Fn,
-    as_floats,
-    expect_shape,
-    quiet,
-    stored,
-)
+from labkit.checks.helpers import FloatArray, Fn, Text
+from labkit.checks.particle_filter.common import PI, as_floats, expect_shape, quiet, stored
 from labkit.checks.recurring import expect_unchanged
 
 _THREE = np.array([[0.0, 0.0, 0.1], [2.0, 0.0, 0.1], [0.0, 4.0, 0.1]])

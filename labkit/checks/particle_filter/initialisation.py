@@ -7,17 +7,8 @@ import math
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text
-from labkit.checks.particle_filter.common import (
-    P_MIN,
-    PI,
-    TAU,
-    FloatArray,
-    Fn,
-    as_floats,
-    expect_shape,
-    quiet,
-)
+from labkit.checks.helpers import FloatArray, Fn, Text
+from labkit.checks.particle_filter.common import P_MIN, PI, TAU, as_floats, expect_shape, quiet
 from labkit.checks.recurring import expect_rejection, expect_uses_rng
 
 BOUNDS_TEXT = "bounds = (xmin, ymin, xmax, ymax)"
@@ -71,11 +62,9 @@ def check_init_shape(fn: Fn) -> None:
 )
 def check_init_inside(fn: Fn) -> None:
     """All of 2000 particles inside the box; the yaws in the half-open interval."""
-    n = 2000
-    xmin, ymin, xmax, ymax = INIT_BOX
-    p = _init_particles(fn, n, seed=12)
-    shown = _init_shown(n)
+    p, shown = _init_particles(fn, 2000, seed=12), _init_shown(2000)
     x, y, yaw = p.T
+    xmin, ymin, xmax, ymax = INIT_BOX
     expected = Text(f"x in [{xmin}, {xmax}], y in [{ymin}, {ymax}], yaw in [-pi, pi)")
     got = Text(
         f"x in [{x.min():.3f}, {x.max():.3f}], y in [{y.min():.3f}, {y.max():.3f}], "
@@ -122,11 +111,10 @@ def check_init_inside(fn: Fn) -> None:
 def check_init_uniform(fn: Fn) -> None:
     """4000 particles: KS against the uniform law of each coordinate, and no correlation."""
     n = 4000
-    xmin, ymin, xmax, ymax = INIT_BOX
-    p = _init_particles(fn, n, seed=13)
-    shown = _init_shown(n)
+    p, shown = _init_particles(fn, n, seed=13), _init_shown(n)
     from scipy import stats  # here, not at the top: scipy.stats costs 0.5 s to import
 
+    xmin, ymin, xmax, ymax = INIT_BOX
     for k, (name, lo, hi) in enumerate([("x", xmin, xmax), ("y", ymin, ymax), ("yaw", -PI, PI)]):
         col = p[:, k]
         pvalue = stats.kstest(col, stats.uniform(loc=lo, scale=hi - lo).cdf).pvalue

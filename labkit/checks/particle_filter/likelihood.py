@@ -13,15 +13,8 @@ import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
-from labkit.checks.helpers import Text
-from labkit.checks.particle_filter.common import (
-    FloatArray,
-    Fn,
-    as_floats,
-    expect_shape,
-    quiet,
-    stored,
-)
+from labkit.checks.helpers import FloatArray, Fn, Text
+from labkit.checks.particle_filter.common import as_floats, expect_shape, quiet, stored
 from labkit.checks.recurring import expect_unchanged
 
 SEED_WEIGHT_HINT = (

@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, returned_none
-from labkit.checks.particle_filter.common import P_MIN, FloatArray, Fn, quiet
+from labkit.checks.helpers import FloatArray, Fn, Text, returned_none
+from labkit.checks.particle_filter.common import P_MIN, quiet
 from labkit.checks.recurring import expect_rejection, expect_uses_rng
 
 INDICES_HINT = (
@@ -230,11 +230,16 @@ def check_wheel_spread(fn: Fn) -> None:
         )
 
 
-@public_check("resampling_wheel", "draws from rng: the same seed gives the same indices")
-def check_wheel_rng(fn: Fn) -> None:
+def _rng_check(fn: Fn) -> None:
     """Seeds 7, 7 and 8 on 30 random weights."""
     w = np.random.default_rng(6).dirichlet(np.ones(30))
     expect_uses_rng(lambda rng: quiet(fn, w.copy(), rng), Text(f"weights={_w_text(w)}"))
+
+
+@public_check("resampling_wheel", "draws from rng: the same seed gives the same indices")
+def check_wheel_rng(fn: Fn) -> None:
+    """Seeds 7, 7 and 8 on 30 random weights."""
+    _rng_check(fn)
 
 
 @public_check(
@@ -340,8 +345,7 @@ def check_lv_unbiased(fn: Fn) -> None:
 @public_check("low_variance_resample", "draws from rng: the same seed gives the same indices")
 def check_lv_rng(fn: Fn) -> None:
     """Seeds 7, 7 and 8 on 30 random weights."""
-    w = np.random.default_rng(6).dirichlet(np.ones(30))
-    expect_uses_rng(lambda rng: quiet(fn, w.copy(), rng), Text(f"weights={_w_text(w)}"))
+    _rng_check(fn)
 
 
 @public_check(

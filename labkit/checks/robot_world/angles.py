@@ -8,22 +8,19 @@ Each check calls the student's function on a few angles and, when the answer is 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import Text, crash, returned_none
+from labkit.checks.helpers import Fn, Text, call_or_hint, returned_none
 from labkit.checks.recurring import expect_unchanged
 
 PI = math.pi
 TAU = 2.0 * math.pi
 ATOL = 1e-9
 """Absolute tolerance of every comparison here, in radians."""
-
-Fn = Callable[..., Any]
 
 
 NUMPY_HINT = (
@@ -104,11 +101,7 @@ def _wrap_each(fn: Fn, angles: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _wrap_array(fn: Fn, a: Any, expected: NDArray[np.float64]) -> Any:
     """Call ``fn`` on an array (or list) ``a``, turning a scalar-only crash into a hint."""
-    try:
-        got = fn(a)
-    except (TypeError, ValueError) as exc:
-        hint = LIST_HINT if isinstance(a, list) else NUMPY_HINT
-        raise Mismatch(a, expected, crash(exc), hint) from None
+    got = call_or_hint(fn, (a,), a, expected, LIST_HINT if isinstance(a, list) else NUMPY_HINT)
     returned_none(got, a, expected)
     return got
 
@@ -215,15 +208,9 @@ def check_no_side_effect(fn: Fn) -> None:
     a = np.array([3 * PI / 2, -3 * PI / 2, 7.0, 0.5, PI])
     before = a.copy()
     expected = np.array([-PI / 2, PI / 2, 7.0 - TAU, 0.5, -PI])
-    try:
-        fn(a)
-    except (TypeError, ValueError) as exc:
-        raise Mismatch(
-            before,
-            expected,
-            crash(exc),
-            "this check needs arrays to work: see the arrays check",
-        ) from None
+    call_or_hint(
+        fn, (a,), before, expected, "this check needs arrays to work: see the arrays check"
+    )
     expect_unchanged(
         before,
         a,
