@@ -1,6 +1,12 @@
-"""Hidden tests of notebook 02 (occupancy mapping): ``prob_to_logodds`` (1 point),
-``logodds_to_prob`` (2), ``inverse_sensor_model`` (2), ``integrate_scan`` (6: 1 per test, but
-0.5 for ``scan_invalid_readings`` and ``scan_new_array``), ``build_map`` (4).
+"""Hidden tests of notebook 02 (occupancy mapping).
+
+``prob_to_logodds`` (1 point: values 0.5, bad input 0.5), ``logodds_to_prob`` (2),
+``inverse_sensor_model`` (2), ``integrate_scan`` (6: 1 per test, but 0.5 for
+``scan_invalid_readings``, ``scan_usable_range``, ``scan_new_array`` and ``scan_bad_input``),
+``build_map`` (4: 1 per test, but 0.5 for ``build_map_matches_ref`` and ``build_map_bad_input``).
+The bad-input tests came with issue 14 (every promise of a stub's docstring graded); their points
+were taken from the usable range (an extension of the lab) and from the plain run of build_map
+(which every other build test also exercises).
 
 Instructors only. Loaded by path by :func:`autograder.grade.grade_notebook` with the plugin
 :mod:`autograder.plugin` (fixtures ``student`` and ``ref``). Inputs are drawn from fixed seeds;
@@ -54,6 +60,7 @@ skipped; ``r < usable_range``; the
 no-return traced to range_max, or to
 the usable range past range_max
 scan: input map modified in place      scan_new_array
+any function: no input checks          its bad_input test
 build_map: starts at 0, not the prior  build_map_prior
 build_map: scans at odometry poses     build_map_poses_and_order
 build_map: stride without a new        build_map_beam_stride
@@ -75,6 +82,7 @@ import numpy as np
 import pytest
 
 import solutions.grids_and_bresenham as notebook01
+from autograder.hidden._common import Refusal, as_array, assert_refuses, show, wrap
 from autograder.plugin import NotImplementedByStudent, StudentError
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
@@ -86,6 +94,8 @@ L2P = pytest.mark.exercise("logodds_to_prob")
 ISM = pytest.mark.exercise("inverse_sensor_model")
 SCAN = pytest.mark.exercise("integrate_scan")
 BUILD = pytest.mark.exercise("build_map")
+MISTAKE = pytest.mark.misconception
+HINT = pytest.mark.hint
 
 UNCLAMPED = 4.5
 """Outside the clamp test, every cell of every expected map stays within +-UNCLAMPED."""
@@ -141,20 +151,6 @@ def _blame_carry_over(student: Any, function: str) -> Iterator[None]:
 
 
 # ----------------------------------------------------------------------------- helpers
-def _array(value: Any, call: str) -> np.ndarray:
-    """``value`` as a float64 array, or fail saying what came back instead."""
-    if value is None:
-        pytest.fail(f"{call} returned None: did you forget the `return`?")
-    try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        pytest.fail(f"{call} returned a {type(value).__name__}, expected an array of floats")
-
-
-def _show(p: Any) -> str:
-    return "(" + ", ".join(f"{v:.4g}" for v in np.ravel(p)) + ")"
-
-
 def _close(got: np.ndarray, want: np.ndarray, rtol: float, atol: float) -> np.ndarray:
     """Elementwise |got - want| <= atol + rtol |want|, infinities equal to themselves."""
     with np.errstate(invalid="ignore"):
@@ -167,9 +163,9 @@ def _check_values(got: Any, want: np.ndarray, x: np.ndarray, call: str, rtol: fl
     if want.ndim == 0:
         if np.ndim(got) != 0:
             pytest.fail(f"{call} returned shape {np.shape(got)}, expected a single float")
-        got = _array(got, call)
+        got = as_array(got, call)
     else:
-        got = _array(got, call)
+        got = as_array(got, call)
         if got.shape != want.shape:
             pytest.fail(f"{call} returned shape {got.shape}, expected {want.shape}")
     bad = np.flatnonzero(~_close(got, want, rtol, 1e-12).reshape(-1))
@@ -181,11 +177,20 @@ def _check_values(got: Any, want: np.ndarray, x: np.ndarray, call: str, rtol: fl
         )
 
 
+def _float64(value: Any, x: np.ndarray, call: str) -> None:
+    """For an array input, fail unless ``value`` is a float64 numpy array."""
+    if x.ndim and not (isinstance(value, np.ndarray) and value.dtype == np.float64):
+        kind = f"dtype {value.dtype}" if isinstance(value, np.ndarray) else type(value).__name__
+        pytest.fail(f"{call} returned {kind}, expected a numpy array of float64")
+
+
 # ----------------------------------------------------------------------------- prob_to_logodds
 @P2L
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@MISTAKE("log10 (or log2) instead of the natural log")
+@HINT("Log-odds use the natural logarithm: np.log(p / (1 - p)).")
 def test_prob_to_logodds_values(student: Any) -> None:
-    """log(p / (1 - p)) for p in (0, 1), near 0 and 1 too; a float for a float, shapes kept."""
+    """The natural log of p / (1 - p), near 0 and 1 too: a float for a float, arrays of float64."""
     rng = np.random.default_rng(544_501)
     inputs: list[Any] = [0.5, 0.9, 0.4, float(rng.uniform(0.01, 0.99)), 1e-7, 1.0 - 1e-7]
     inputs += [rng.uniform(0.001, 0.999, 9), rng.uniform(0.01, 0.99, (3, 4))]
@@ -194,7 +199,22 @@ def test_prob_to_logodds_values(student: Any) -> None:
         x = np.asarray(p, dtype=np.float64)
         want = np.vectorize(lambda q: math.log(q) - math.log1p(-q))(x).astype(np.float64)
         call = "prob_to_logodds(" + (f"{p!r})" if x.ndim == 0 else f"array of shape {x.shape})")
-        _check_values(student.prob_to_logodds(p), want, x, call, rtol=1e-9)
+        got = student.prob_to_logodds(p)
+        _check_values(got, want, x, call, rtol=1e-9)
+        _float64(got, x, call)
+
+
+@P2L
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("0, 1 and anything outside (0, 1) have no finite log-odds: raise ValueError naming p.")
+def test_prob_to_logodds_bad_input(student: Any) -> None:
+    """Probabilities that are not strictly between 0 and 1 raise ValueError naming p."""
+    cases: list[Refusal] = [
+        (f"p = {v!r}", (v,), "p") for v in (0.0, 1.0, -0.1, 1.5, math.nan, math.inf)
+    ]
+    cases.append(("an array holding a 0", (np.array([0.2, 0.0, 0.7]),), "p"))
+    assert_refuses(student.prob_to_logodds, "prob_to_logodds", cases)
 
 
 # ----------------------------------------------------------------------------- logodds_to_prob
@@ -205,19 +225,25 @@ def _expit(values: np.ndarray) -> np.ndarray:
 
 @L2P
 @pytest.mark.points(1)
+@MISTAKE("the log-odds formula inverted the wrong way")
+@HINT("p = 1 / (1 + exp(-l)) undoes l = log(p / (1 - p)).")
 def test_logodds_to_prob_values(student: Any) -> None:
-    """1 / (1 + exp(-l)) for moderate log-odds; a float for a float, shapes kept."""
+    """1 / (1 + exp(-l)) for moderate log-odds: a float for a float, arrays of float64."""
     rng = np.random.default_rng(544_502)
     inputs: list[Any] = [0.0, 2.1972245773362196, -0.4054651081081644, float(rng.uniform(-9, 9))]
     inputs += [rng.uniform(-20.0, 20.0, 11), rng.uniform(-5.0, 5.0, (2, 3, 4))]
     for lo in inputs:
         x = np.asarray(lo, dtype=np.float64)
         call = "logodds_to_prob(" + (f"{lo!r})" if x.ndim == 0 else f"array of shape {x.shape})")
-        _check_values(student.logodds_to_prob(lo), _expit(x), x, call, rtol=1e-12)
+        got = student.logodds_to_prob(lo)
+        _check_values(got, _expit(x), x, call, rtol=1e-12)
+        _float64(got, x, call)
 
 
 @L2P
 @pytest.mark.points(1)
+@MISTAKE("exp(l) overflows: e / (1 + e) gives nan for large log-odds")
+@HINT("Compute from exp(-|l|), which is at most 1, choosing the formula by the sign of l.")
 def test_logodds_to_prob_stable(student: Any) -> None:
     """Huge log-odds (and +-inf) give 0 and 1, never nan."""
     extremes = np.array([-1000.0, 1000.0, -745.5, 745.5, -709.0, 710.0, -1e300, 1e300])
@@ -229,7 +255,7 @@ def test_logodds_to_prob_stable(student: Any) -> None:
         want = np.where(np.abs(x) < 700, _expit(np.clip(x, -700, 700)), want)
         call = "logodds_to_prob(" + (f"{lo!r})" if x.ndim == 0 else f"{x.tolist()})")
         got = student.logodds_to_prob(lo)
-        got_a = _array(got, call)
+        got_a = as_array(got, call)
         if np.any(np.isnan(got_a)):
             i = int(np.flatnonzero(np.isnan(got_a.reshape(-1)))[0])
             pytest.fail(
@@ -253,7 +279,18 @@ def _random_ray(rng: np.random.Generator, n: int) -> np.ndarray:
     return ray[:n]
 
 
-def _check_increments(student: Any, cells: Any, hit: Any, l_occ: float, l_free: float) -> None:
+def _random_rays(rng: np.random.Generator, count: int) -> Iterator[tuple[int, Any, float, float]]:
+    """``(k, cells, l_occ, l_free)`` for rays of 1 (the first) to 39 cells."""
+    for k in range(count):
+        n = 1 if k == 0 else int(rng.integers(2, 40))
+        cells = _random_ray(rng, n)
+        yield k, cells, float(rng.uniform(0.2, 3.0)), float(-rng.uniform(0.05, 2.0))
+
+
+def _check_increments(
+    student: Any, cells: Any, hit: Any, l_occ: float, l_free: float, dtype: bool = False
+) -> None:
+    """The student's increments for one ray are the contract's, or fail on the first cell."""
     n = len(cells)
     want = np.full(n, l_free)
     if hit and n:
@@ -261,9 +298,12 @@ def _check_increments(student: Any, cells: Any, hit: Any, l_occ: float, l_free: 
     kind = f"{type(hit).__module__}.{type(hit).__name__}" if not isinstance(hit, bool) else "bool"
     ray = f"a ray of {n} cell{'s' * (n != 1)}"
     call = f"inverse_sensor_model({ray}, hit={hit!r} ({kind}), {l_occ:.4g}, {l_free:.4g})"
-    got = _array(student.inverse_sensor_model(cells, hit, l_occ, l_free), call)
+    value = student.inverse_sensor_model(cells, hit, l_occ, l_free)
+    got = as_array(value, call)
     if got.shape != (n,):
         pytest.fail(f"{call} returned shape {got.shape}, expected ({n},): one value per cell")
+    if dtype and not (isinstance(value, np.ndarray) and value.dtype == np.float64):
+        pytest.fail(f"{call} returned {type(value).__name__}, expected a numpy array of float64")
     bad = np.flatnonzero(~(np.abs(got - want) <= 1e-12))
     if bad.size:
         i = int(bad[0])
@@ -273,30 +313,26 @@ def _check_increments(student: Any, cells: Any, hit: Any, l_occ: float, l_free: 
 
 @ISM
 @pytest.mark.points(1)
+@MISTAKE("the hit cell updated as free (or as free and occupied)")
+@HINT("With a hit, the last cell gets l_occ instead of l_free; test `if hit:`, not `is True`.")
 def test_ism_hit(student: Any) -> None:
-    """A hit: l_free for every cell but the last, l_occ for the last (bool and numpy bool)."""
-    rng = np.random.default_rng(544_601)
-    for k in range(16):
-        n = 1 if k == 0 else int(rng.integers(2, 40))
-        cells = _random_ray(rng, n)
-        l_occ, l_free = float(rng.uniform(0.2, 3.0)), float(-rng.uniform(0.05, 2.0))
+    """A hit: l_free for every cell but the last, l_occ for the last (also for numpy's bool)."""
+    for k, cells, l_occ, l_free in _random_rays(np.random.default_rng(544_601), 16):
         hit = True if k % 2 else np.bool_(True)
         _check_increments(student, cells if k % 3 else cells.tolist(), hit, l_occ, l_free)
 
 
 @ISM
 @pytest.mark.points(1)
+@MISTAKE("the last cell dropped when there is no hit")
+@HINT("Without a hit every cell, the last one too, is free; an empty ray gives an empty array.")
 def test_ism_no_hit_and_empty(student: Any) -> None:
-    """No hit: l_free for every cell, the last included; an empty ray gives shape (0,)."""
-    rng = np.random.default_rng(544_602)
-    for k in range(12):
-        n = 1 if k == 0 else int(rng.integers(2, 40))
-        cells = _random_ray(rng, n)
-        l_occ, l_free = float(rng.uniform(0.2, 3.0)), float(-rng.uniform(0.05, 2.0))
+    """No hit: l_free for every cell, the last included; float64 arrays, shape (0,) when empty."""
+    for k, cells, l_occ, l_free in _random_rays(np.random.default_rng(544_602), 12):
         hit = False if k % 2 else np.bool_(False)
-        _check_increments(student, cells, hit, l_occ, l_free)
+        _check_increments(student, cells, hit, l_occ, l_free, dtype=True)
     for hit in (True, False):
-        _check_increments(student, np.empty((0, 2), dtype=np.int64), hit, 2.2, -0.4)
+        _check_increments(student, np.empty((0, 2), dtype=np.int64), hit, 2.2, -0.4, dtype=True)
 
 
 # ----------------------------------------------------------------------------- scan cases
@@ -330,7 +366,8 @@ class Case:
     def describe(self) -> str:
         g = self.grid
         text = (
-            f"integrate_scan: a {self.geometry.n_beams}-beam scan from pose {_show(self.pose)} "
+            f"integrate_scan: a {self.geometry.n_beams}-beam scan from pose "
+            f"{show(self.pose, '.4g')} "
             f"into a {g.width}x{g.height} grid at {g.resolution:.4g} m"
         )
         return text + (f" ({self.label})" if self.label else "")
@@ -381,8 +418,10 @@ def _valid(rng: np.random.Generator, geometry: ScanGeometry, n: int) -> np.ndarr
 
 
 def _ends_stable(case: Case) -> bool:
-    """No traced end point within 1e-6 cells of a border: any correct way of computing it
-    (other rounding of the angle or of the division) finds the same cell.
+    """Whether no traced end point lies within 1e-6 cells of a border.
+
+    Then any correct way of computing it (other rounding of the angle or of the division) finds
+    the same cell.
     """
     g, geo, r = case.grid, case.geometry, case.ranges
     with np.errstate(invalid="ignore"):
@@ -484,7 +523,7 @@ def _check_map(student: Any, ref: Any, case: Case) -> None:
     want = ref.integrate_scan(*case.args())
     what = case.describe()
     with _blame_carry_over(student, "integrate_scan"):
-        got = _array(student.integrate_scan(*case.args()), what)
+        got = as_array(student.integrate_scan(*case.args()), what)
         _compare_maps(got, want, what, case.params)
 
 
@@ -509,10 +548,11 @@ def _compare_maps(got: np.ndarray, want: np.ndarray, what: str, params: MappingP
 # ----------------------------------------------------------------------------- integrate_scan
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("beam cells not cleared between beams, or the map indexed [ix, iy] / upside down")
+@HINT("Trace each beam on its own; the map is indexed [iy, ix] with row 0 at the bottom.")
 def test_scan_valid_readings(student: Any, ref: Any) -> None:
-    """Valid readings only, from inside the grid: free cells along each beam, a hit at its end,
-    added to the current map (non-square grids, any origin, either sweep direction).
-    """
+    """Each valid beam frees the cells it crosses and marks its end cell occupied, on the map."""
+    # non-square grids, any origin, either sweep direction
     rng = np.random.default_rng(544_701)
     for _ in range(8):
         _check_map(student, ref, _interior_case(rng, ref, "valid"))
@@ -520,8 +560,10 @@ def test_scan_valid_readings(student: Any, ref: Any) -> None:
 
 @SCAN
 @pytest.mark.points(0.5)
+@MISTAKE("readings below range_min used")
+@HINT("nan, -inf and readings below range_min carry no information: skip them.")
 def test_scan_invalid_readings(student: Any, ref: Any) -> None:
-    """nan, -inf and readings below range_min change nothing; range_min itself is valid."""
+    """Nan, -inf and readings below range_min change nothing; range_min itself is valid."""
     rng = np.random.default_rng(544_702)
     for _ in range(6):
         _check_map(student, ref, _interior_case(rng, ref, "invalid"))
@@ -535,21 +577,21 @@ def test_scan_invalid_readings(student: Any, ref: Any) -> None:
 
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("a no-return reading (inf, beyond range_max) marked as a hit, or skipped")
+@HINT("A no-return beam saw free space up to range_max: free cells, no occupied cell.")
 def test_scan_no_return(student: Any, ref: Any) -> None:
-    """+inf and readings above range_max: free cells up to range_max, no hit; a reading of
-    exactly range_max is a hit.
-    """
+    """No-return readings free the cells up to range_max with no hit; range_max itself is a hit."""
     rng = np.random.default_rng(544_703)
     for _ in range(6):
         _check_map(student, ref, _interior_case(rng, ref, "no_return"))
 
 
 @SCAN
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@MISTAKE("params.usable_range ignored")
+@HINT("A reading beyond the usable range only frees cells up to it; one exactly at it is a hit.")
 def test_scan_usable_range(student: Any, ref: Any) -> None:
-    """params.usable_range: a valid reading beyond it frees the cells up to it and marks nothing
-    occupied, a reading exactly at it is a hit, a no-return frees up to min(range_max, it).
-    """
+    """Beyond params.usable_range a beam frees cells up to it and marks nothing occupied."""
     rng = np.random.default_rng(544_707)
     for k in range(8):
         readings = "usable_beyond_range_max" if k % 4 == 3 else "usable_range"
@@ -597,10 +639,10 @@ def _border_cases(rng: np.random.Generator, ref: Any) -> Iterator[Case]:
 
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("cells outside the map clamped onto its edge instead of dropped")
+@HINT("Skip the cells of a beam that lie outside the grid; never move them onto its edge.")
 def test_scan_leaving_grid(student: Any, ref: Any) -> None:
-    """Beams that leave the grid, a robot on its border or outside it: cells outside the grid
-    are dropped, never moved onto an edge.
-    """
+    """Cells outside the grid are dropped, never moved onto an edge, also for a robot outside."""
     rng = np.random.default_rng(544_704)
     for case in _border_cases(rng, ref):
         _check_map(student, ref, case)
@@ -636,10 +678,10 @@ def _clamp_cases(rng: np.random.Generator) -> Iterator[Case]:
 
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("log-odds clamped at fixed bounds (+-50), or before the scan is added")
+@HINT("Add the increments of every beam first, then clip to [params.l_min, params.l_max].")
 def test_scan_clamp(student: Any, ref: Any) -> None:
-    """Clamped to [params.l_min, params.l_max] after adding the whole scan, whatever the clamp
-    (repeated hits against it, a map near it).
-    """
+    """The map is clamped to [params.l_min, params.l_max] once, after the whole scan is added."""
     rng = np.random.default_rng(544_705)
     for case in _clamp_cases(rng):
         _check_map(student, ref, case)
@@ -647,6 +689,8 @@ def test_scan_clamp(student: Any, ref: Any) -> None:
 
 @SCAN
 @pytest.mark.points(0.5)
+@MISTAKE("the input map modified in place")
+@HINT("Work on a copy: out = np.array(logodds, dtype=float), and return it.")
 def test_scan_new_array(student: Any, ref: Any) -> None:
     """A new float array of the grid's shape; the map, pose and ranges passed in are unchanged."""
     rng = np.random.default_rng(544_706)
@@ -665,7 +709,7 @@ def test_scan_new_array(student: Any, ref: Any) -> None:
                     f"{what}: integrate_scan changed the {name} passed to it; work on a copy "
                     "(np.array(logodds, dtype=float)) and return the new map"
                 )
-        got = _array(call.result, what)
+        got = as_array(call.result, what)
         assert got.shape == case.grid.shape, (
             f"{what}: returned shape {got.shape}, expected the grid's {case.grid.shape}"
         )
@@ -674,11 +718,27 @@ def test_scan_new_array(student: Any, ref: Any) -> None:
         )
 
 
+@SCAN
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("Check the map's shape, the pose and the number of readings first; raise ValueError.")
+def test_scan_bad_input(student: Any, ref: Any) -> None:
+    """A map of the wrong shape, a bad pose or the wrong number of readings raise ValueError."""
+    case = _interior_case(np.random.default_rng(544_708), ref, "valid")
+    lo, grid, pose, ranges, geometry, params = case.args()
+    nan_pose = np.array([pose[0], math.nan, pose[2]])
+    cases: list[Refusal] = [
+        ("a map of shape (width, height)", (lo.T.copy(), grid, pose, ranges, geometry, params), ""),
+        ("a pose with nan", (lo, grid, nan_pose, ranges, geometry, params), ""),
+        ("a pose of 2 numbers", (lo, grid, pose[:2].copy(), ranges, geometry, params), ""),
+        ("one reading too many", (lo, grid, pose, np.append(ranges, 1.0), geometry, params), ""),
+        ("one reading too few", (lo, grid, pose, ranges[:-1].copy(), geometry, params), ""),
+    ]
+    with _blame_carry_over(student, "integrate_scan"):
+        assert_refuses(student.integrate_scan, "integrate_scan", cases)
+
+
 # ----------------------------------------------------------------------------- build_map
-def _wrap(theta: np.ndarray) -> np.ndarray:
-    return (theta + math.pi) % (2 * math.pi) - math.pi
-
-
 def _run(
     rng: np.random.Generator,
     grid: GridSpec,
@@ -695,7 +755,7 @@ def _run(
     )
     steps = rng.normal(0.0, 0.15, (n_scans, 2))
     xy = c + np.cumsum(steps, axis=0) - steps[0]
-    theta = _wrap(rng.uniform(-math.pi, math.pi) + np.cumsum(rng.normal(0, 0.3, n_scans)))
+    theta = wrap(rng.uniform(-math.pi, math.pi) + np.cumsum(rng.normal(0, 0.3, n_scans)))
     pose = np.column_stack([xy, theta])
     ranges = _valid(rng, geometry, n_scans * geometry.n_beams).reshape(n_scans, -1)
     kinds = rng.uniform(size=ranges.shape)
@@ -704,7 +764,7 @@ def _run(
     odom = pose.copy()
     if odom_drift:
         odom[:, :2] += np.cumsum(rng.normal(0.0, 0.05, (n_scans, 2)), axis=0) + 0.3
-        odom[:, 2] = _wrap(odom[:, 2] + 0.2)
+        odom[:, 2] = wrap(odom[:, 2] + 0.2)
     return RunLog(
         name="hidden",
         source="sim:hidden",
@@ -732,14 +792,15 @@ def _check_build(
         f"{grid.width}x{grid.height} grid{extra})"
     )
     with _blame_carry_over(student, "build_map"):
-        got = _array(student.build_map(log, grid, params, **kwargs), what)
+        got = as_array(student.build_map(log, grid, params, **kwargs), what)
         _compare_maps(got, want, what, params)
 
 
 @BUILD
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@HINT("Start from the prior, then integrate_scan every scan at log.scan_pose, in order.")
 def test_build_map_matches_ref(student: Any, ref: Any) -> None:
-    """Every scan of a run integrated in time order at its pose, from the prior 0.5."""
+    """Every scan of a run is integrated at its pose, in time order, from the prior."""
     rng = np.random.default_rng(544_801)
     for k in range(3):
         grid = GridSpec(0.1, 70 + 5 * k, 60, -3.0 + k, -2.0)
@@ -750,8 +811,10 @@ def test_build_map_matches_ref(student: Any, ref: Any) -> None:
 
 @BUILD
 @pytest.mark.points(1)
+@MISTAKE("the map started at 0 instead of the prior's log-odds")
+@HINT("Start with np.full(grid.shape, params.l_prior): 0 is the prior only when p_prior is 0.5.")
 def test_build_map_prior(student: Any, ref: Any) -> None:
-    """Every cell starts at params.l_prior: unobserved cells keep it (priors other than 0.5)."""
+    """Every cell starts at params.l_prior, so unobserved cells keep it (also for p != 0.5)."""
     rng = np.random.default_rng(544_802)
     for prior in (0.3, 0.65):
         grid = GridSpec(0.1, 60, 64, -3.0, -3.2)
@@ -763,8 +826,11 @@ def test_build_map_prior(student: Any, ref: Any) -> None:
 
 @BUILD
 @pytest.mark.points(1)
+@MISTAKE("beam_stride: beams skipped but the old angle increment kept")
+@HINT("Beams 0, k, 2k, ... keep their own angles: the increment between them is k times larger.")
 def test_build_map_beam_stride(student: Any, ref: Any) -> None:
-    """beam_stride k uses beams 0, k, 2k, ... at their own angles (the seed: 10 of 640 beams)."""
+    """beam_stride k uses beams 0, k, 2k, ... of every scan, each at its own angle."""
+    # the seed lab used 10 of 640 beams: a stride of 64
     rng = np.random.default_rng(544_803)
     grid = GridSpec(0.1, 80, 70, -4.0, -3.5)
     params = MappingParams()
@@ -777,15 +843,16 @@ def test_build_map_beam_stride(student: Any, ref: Any) -> None:
     want = ref.build_map(log, grid, params, 3)
     what = "build_map (181-beam scans, beam_stride 3 given as the fourth positional argument)"
     with _blame_carry_over(student, "build_map"):
-        _compare_maps(_array(student.build_map(log, grid, params, 3), what), want, what, params)
+        _compare_maps(as_array(student.build_map(log, grid, params, 3), what), want, what, params)
 
 
 @BUILD
 @pytest.mark.points(1)
+@MISTAKE("scans placed at the odometry pose instead of log.scan_pose")
+@HINT("Integrate scan k at log.scan_pose[k], the pose the map is built from, in time order.")
 def test_build_map_poses_and_order(student: Any, ref: Any) -> None:
-    """Scans at scan_pose (not the drifting odometry), in time order (it matters once the
-    clamp binds).
-    """
+    """Scans are placed at their scan_pose (not the drifting odometry), in time order."""
+    # the order matters once the clamp binds
     rng = np.random.default_rng(544_804)
     for k in range(2):
         grid = GridSpec(0.1, 64, 60, -3.2, -3.0)
@@ -793,3 +860,24 @@ def test_build_map_poses_and_order(student: Any, ref: Any) -> None:
         params = MappingParams(0.9, 0.4, 0.5, -1.5 - k, 1.0 + k)
         log = _run(rng, grid, geometry, 14, odom_drift=True)
         _check_build(student, ref, log, grid, params, "odometry drifts, tight clamp")
+
+
+@BUILD
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("Check beam_stride (a positive integer) and that the log has scans; raise ValueError.")
+def test_build_map_bad_input(student: Any) -> None:
+    """A beam_stride that is not a positive integer, or a log without scans, raise ValueError."""
+    rng = np.random.default_rng(544_805)
+    grid = GridSpec(0.1, 40, 30, -2.0, -1.5)
+    log = _run(rng, grid, _geometry(rng, 12, 1.0), 3)
+    empty = RunLog(name="no scans", source="sim:hidden")
+    params = MappingParams()
+    cases: list[Refusal] = [
+        ("beam_stride 0", (log, grid, params, 0), ""),
+        ("beam_stride -1", (log, grid, params, -1), ""),
+        ("beam_stride 1.5", (log, grid, params, 1.5), ""),
+        ("a log without scans", (empty, grid, params), ""),
+    ]
+    with _blame_carry_over(student, "build_map"):
+        assert_refuses(student.build_map, "build_map", cases)

@@ -1,6 +1,7 @@
-"""The hidden tests of notebooks 01 and 02, proven: references -> full marks, stubs -> 0 with
-"not implemented yet", and each wrong answer (the seed lab's bugs, written as a student would,
-and typical mistakes) -> exactly the tests it should fail.
+"""The hidden tests of notebooks 01 and 02, proven on references, stubs and wrong answers.
+
+References get full marks, stubs 0 with "not implemented yet", and each wrong answer (the seed
+lab's bugs, written as a student would, and typical mistakes) fails exactly the tests it should.
 
 Every grading here is of a minimal notebook built with nbformat (imports, the carry-over cell for
 02, the reference cells, then the cells under test, last so that they win), graded in-process:
@@ -17,7 +18,9 @@ wrong answer                           tests it fails
 world_to_cell: ``astype(int)``         world_to_cell_negative, grid_traversal_matches_ref,
                                        grid_traversal_contains_start_and_end
 world_to_cell: ``np.round``            every world_to_cell test, the same two traversal
+                                       tests and grid_traversal_corners_and_borders
 world_to_cell: float cells             world_to_cell_shapes_and_dtype
+world_to_cell: ``ceil(x) - 1``         world_to_cell_borders, traversal corners_and_borders
 cell_to_world: the corner              cell_to_world_centres, cell_to_world_round_trip
 bresenham: end cell missing            endpoints_and_length, reverse_same_cells,
                                        matches_ref, degenerate_and_type
@@ -25,6 +28,8 @@ bresenham: first octant only           every bresenham test
 bresenham: ties by direction (the      matches_ref
 error-term loop); ``np.round``
 bresenham: float cells                 degenerate_and_type
+bresenham: ``int()`` of any argument   arguments (1.5 and "3" accepted silently)
+grid_traversal: y first at a corner    corners_and_borders
 prob_to_logodds: ``np.log10``          prob_to_logodds_values
 logodds_to_prob: ``e / (1 + e)``       logodds_to_prob_stable
 ism: hit free; free and occupied;      ism_hit
@@ -52,7 +57,14 @@ build_map: stride, old geometry or     build_map_beam_stride
 old increment
 broken carry-over bresenham            every integrate_scan and build_map test of code
                                        that traces with it, each message naming it first
+no input checks at all                 the exercise's bad_input (bresenham: arguments) test
 =====================================  ==================================================
+
+The bad-input tests (issue 14) ask for what each stub's docstring promises under "Raises". The
+variants here are written as a student would, mostly without input checks: those lose their
+exercise's bad-input test as well. The templates (``scan_variant``, ``build_variant``) and the
+other correct answers check their input, as a careful student does, so that they keep full marks
+and their wrong variants lose only the tests of their one mistake.
 """
 
 from __future__ import annotations
@@ -85,9 +97,15 @@ CARRY_OVER = ("world_to_cell", "bresenham")
 W2C = {
     "test_world_to_cell_inside",
     "test_world_to_cell_negative",
+    "test_world_to_cell_borders",
     "test_world_to_cell_shapes_and_dtype",
+    "test_world_to_cell_bad_input",
 }
-C2W = {"test_cell_to_world_centres", "test_cell_to_world_round_trip"}
+C2W = {
+    "test_cell_to_world_centres",
+    "test_cell_to_world_round_trip",
+    "test_cell_to_world_bad_input",
+}
 BRES = {
     "test_bresenham_endpoints_and_length",
     "test_bresenham_unit_steps",
@@ -95,13 +113,16 @@ BRES = {
     "test_bresenham_reverse_same_cells",
     "test_bresenham_matches_ref",
     "test_bresenham_degenerate_and_type",
+    "test_bresenham_arguments",
 }
 TRAV = {
     "test_grid_traversal_matches_ref",
     "test_grid_traversal_4_connected",
     "test_grid_traversal_contains_start_and_end",
+    "test_grid_traversal_corners_and_borders",
+    "test_grid_traversal_bad_input",
 }
-P2L = {"test_prob_to_logodds_values"}
+P2L = {"test_prob_to_logodds_values", "test_prob_to_logodds_bad_input"}
 L2P = {"test_logodds_to_prob_values", "test_logodds_to_prob_stable"}
 ISM = {"test_ism_hit", "test_ism_no_hit_and_empty"}
 SCAN = {
@@ -112,12 +133,14 @@ SCAN = {
     "test_scan_leaving_grid",
     "test_scan_clamp",
     "test_scan_new_array",
+    "test_scan_bad_input",
 }
 BUILD = {
     "test_build_map_matches_ref",
     "test_build_map_prior",
     "test_build_map_beam_stride",
     "test_build_map_poses_and_order",
+    "test_build_map_bad_input",
 }
 TESTS = {NB01: W2C | C2W | BRES | TRAV, NB02: P2L | L2P | ISM | SCAN | BUILD}
 
@@ -138,8 +161,10 @@ def stub(name: str, notebook: str) -> str:
 def minimal_notebook(
     notebook: str, overrides: dict[str, str] | None = None, *, carry_over: str | None = None
 ) -> nbformat.NotebookNode:
-    """Imports, the carry-over cell (02), the reference exercise cells, then ``overrides``
-    (exercise name -> source), last so that they replace the references' definitions.
+    """Imports, the carry-over cell (02), the reference exercise cells, then ``overrides``.
+
+    ``overrides`` (exercise name -> source) come last, so that they replace the references'
+    definitions.
     """
     module = ref01 if notebook == NB01 else ref02
     nb = nbformat.v4.new_notebook()
@@ -160,8 +185,9 @@ def minimal_notebook(
 def grade(
     nb: nbformat.NotebookNode, tmp_path: Path, name: str = "sub", isolation: str = "inprocess"
 ) -> GradeResult:
-    """Grade ``nb``; in-process by default (the matrix tests what the hidden tests tell apart,
-    the jail is tested in test_jail.py), jailed where a test says so.
+    """Grade ``nb``: in-process by default, jailed where a test says so.
+
+    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
     """
     path = tmp_path / f"{name}.ipynb"
     nbformat.write(nb, path)
@@ -217,8 +243,11 @@ def test_stubs_score_zero_not_implemented(notebook: str, tmp_path: Path, isolati
 
 
 # ----------------------------------------------------------------------------- wrong answers, 01
-# A wrong world_to_cell moves the traversal's first and last cells (but its steps stay 4-connected).
-TRAV_LOST = TRAV - {"test_grid_traversal_4_connected"}
+# A wrong world_to_cell moves the traversal's first and last cells (its steps stay 4-connected;
+# the reference traversal checks its own input); none of these world_to_cell checks its input.
+TRAV_ENDS = {"test_grid_traversal_matches_ref", "test_grid_traversal_contains_start_and_end"}
+TRAV_CORNERS = {"test_grid_traversal_corners_and_borders"}
+W2C_BAD = {"test_world_to_cell_bad_input"}
 WRONG_W2C = {  # world_to_cell and grid_traversal share a slot: the latter calls the former
     "truncation": (
         """
@@ -226,7 +255,7 @@ WRONG_W2C = {  # world_to_cell and grid_traversal share a slot: the latter calls
             p = np.asarray(points, dtype=float) - np.asarray(origin, dtype=float)
             return (p / resolution).astype(np.int64)
         """,
-        {"test_world_to_cell_negative"} | TRAV_LOST,
+        {"test_world_to_cell_negative"} | TRAV_ENDS | W2C_BAD,
     ),
     "round": (
         """
@@ -234,7 +263,7 @@ WRONG_W2C = {  # world_to_cell and grid_traversal share a slot: the latter calls
             p = np.asarray(points, dtype=float) - np.asarray(origin, dtype=float)
             return np.round(p / resolution).astype(np.int64)
         """,
-        W2C | TRAV_LOST,
+        W2C | TRAV_ENDS | TRAV_CORNERS,
     ),
     "float_cells": (
         """
@@ -242,7 +271,15 @@ WRONG_W2C = {  # world_to_cell and grid_traversal share a slot: the latter calls
             p = np.asarray(points, dtype=float) - np.asarray(origin, dtype=float)
             return np.floor(p / resolution)
         """,
-        {"test_world_to_cell_shapes_and_dtype"},
+        {"test_world_to_cell_shapes_and_dtype"} | W2C_BAD,
+    ),
+    "ceil_minus_one": (  # "cell k covers (k, k + 1]": right everywhere but on a border
+        """
+        def world_to_cell(points, origin, resolution):
+            p = np.asarray(points, dtype=float) - np.asarray(origin, dtype=float)
+            return (np.ceil(p / resolution) - 1).astype(np.int64)
+        """,
+        {"test_world_to_cell_borders"} | TRAV_CORNERS | W2C_BAD,
     ),
 }
 WRONG_C2W = {
@@ -254,6 +291,65 @@ WRONG_C2W = {
         C2W,
     ),
 }
+BRES_ARGS = {"test_bresenham_arguments"}
+CELL_INDEX = """
+        def _cell_index(name, v):  # the check a careful student writes
+            if isinstance(v, str) or not np.isfinite(v) or v != int(v):
+                raise ValueError(f"{name} must be an integer cell index, found {v!r}")
+            return int(v)
+"""
+"""Used by the loops that would never end on 1.5 or nan (they are graded in-process)."""
+_BRES_LOOP = """
+        def bresenham(x0, y0, x1, y1):
+            # the error-term loop on the major axis, rounding ties up in the minor coordinate
+            {convert}
+            dx, dy = x1 - x0, y1 - y0
+            swap = abs(dy) > abs(dx)
+            if swap:
+                x0, y0, x1, y1, dx, dy = y0, x0, y1, x1, dy, dx
+            m, sx = abs(dx), (1 if dx >= 0 else -1)
+            cells = []
+            for t in range(m + 1):
+                num = 2 * t * dy + m  # minor = y0 + floor((2 t dy + m) / (2 m))
+                minor = y0 + (num // (2 * m) if m else 0)
+                cells.append((minor, x0 + sx * t) if swap else (x0 + sx * t, minor))
+            return np.array(cells, dtype=np.int64)
+"""
+CHECKED = """x0, y0 = _cell_index("x0", x0), _cell_index("y0", y0)
+            x1, y1 = _cell_index("x1", x1), _cell_index("y1", y1)"""
+_AW_LOOP = """
+        def grid_traversal(start, end, origin, resolution):
+            # Amanatides and Woo's loop: step to the nearer of the next x and y borders
+            p0, p1, o = (np.asarray(v, dtype=float) for v in (start, end, origin))
+            for name, v in (("start", p0), ("end", p1), ("origin", o)):
+                if v.shape != (2,) or not np.all(np.isfinite(v)):
+                    raise ValueError(f"{{name}} must be a finite point (x, y), found {{v}}")
+            if not (np.isfinite(resolution) and resolution > 0):
+                raise ValueError(f"resolution must be a number > 0, found {{resolution}}")
+            cell = world_to_cell(p0, o, resolution)
+            left = np.abs(world_to_cell(p1, o, resolution) - cell)  # steps still to take
+            d = p1 - p0
+            step = np.sign(d).astype(int)
+            t_max, t_delta = np.full(2, np.inf), np.full(2, np.inf)
+            for a in (0, 1):
+                if d[a] != 0:
+                    border = o[a] + (cell[a] + (step[a] > 0)) * resolution
+                    t_max[a], t_delta[a] = (border - p0[a]) / d[a], resolution / abs(d[a])
+            cells = [cell.copy()]
+            while left.any():
+                a = 0 if left[1] == 0 or (left[0] and t_max[0] {tie} t_max[1]) else 1
+                cell[a] += step[a]
+                t_max[a] += t_delta[a]
+                left[a] -= 1
+                cells.append(cell.copy())
+            return np.array(cells, dtype=np.int64)
+"""
+
+WRONG_TRAV = {
+    "corner_y_first": (_AW_LOOP.format(tie="<"), {"test_grid_traversal_corners_and_borders"}),
+}
+
+
 WRONG_BRES = {
     "end_missing": (
         """
@@ -285,8 +381,11 @@ WRONG_BRES = {
         BRES,
     ),
     "direction_dependent_ties": (
-        """
+        CELL_INDEX
+        + """
         def bresenham(x0, y0, x1, y1):
+            x0, y0 = _cell_index("x0", x0), _cell_index("y0", y0)
+            x1, y1 = _cell_index("x1", x1), _cell_index("y1", y1)
             dx, sx = abs(x1 - x0), (1 if x0 < x1 else -1)
             dy, sy = -abs(y1 - y0), (1 if y0 < y1 else -1)
             err = dx + dy
@@ -317,7 +416,7 @@ WRONG_BRES = {
             y = np.round(y0 + t * (y1 - y0) / m)
             return np.column_stack([x, y]).astype(np.int64)
         """,
-        {"test_bresenham_matches_ref"},
+        {"test_bresenham_matches_ref"} | BRES_ARGS,
     ),
     "float_cells": (
         """
@@ -329,7 +428,11 @@ WRONG_BRES = {
             y = y0 + (2 * t * (y1 - y0) + mm) // (2 * mm)
             return np.column_stack([x, y]).astype(float)
         """,
-        {"test_bresenham_degenerate_and_type"},
+        {"test_bresenham_degenerate_and_type"} | BRES_ARGS,
+    ),
+    "int_coordinates": (  # the careful loop below, with int() of whatever comes in
+        _BRES_LOOP.format(convert="x0, y0, x1, y1 = int(x0), int(y0), int(x1), int(y1)"),
+        BRES_ARGS,
     ),
 }
 SLOTS_01 = [("world_to_cell", WRONG_W2C), ("cell_to_world", WRONG_C2W), ("bresenham", WRONG_BRES)]
@@ -354,6 +457,15 @@ def test_wrong_answers_01_lose_exactly_their_tests(round_: dict, tmp_path: Path)
     overrides = {name: src for name, (_, src, _) in round_.items()}
     result = grade(minimal_notebook(NB01, overrides), tmp_path)
     lost = set().union(*(lost for _, _, lost in round_.values()))
+    assert failed(result) == lost, {t.name: t.message for t in result.tests if not t.passed}
+    assert_messages_are_short(result)
+
+
+@pytest.mark.parametrize("variant", sorted(WRONG_TRAV))
+def test_wrong_traversals_lose_exactly_their_tests(variant: str, tmp_path: Path) -> None:
+    """A traversal of the student's own (with the reference world_to_cell) on its own."""
+    source, lost = WRONG_TRAV[variant]
+    result = grade(minimal_notebook(NB01, {"grid_traversal": source}), tmp_path)
     assert failed(result) == lost, {t.name: t.message for t in result.tests if not t.passed}
     assert_messages_are_short(result)
 
@@ -393,6 +505,10 @@ WRONG_ISM = {
 
 _SCAN = """
 def integrate_scan(logodds, grid, pose, ranges, geometry, params):
+    if np.shape(logodds) != grid.shape or len(ranges) != geometry.n_beams:
+        raise ValueError(f"logodds must have shape {{grid.shape}} and ranges {{geometry.n_beams}}")
+    if len(pose) != 3 or not np.all(np.isfinite(pose)):
+        raise ValueError(f"pose must be 3 finite numbers, found {{pose}}")
     out = {copy}
     x, y, theta = pose
     origin = np.array([grid.origin_x, grid.origin_y])
@@ -456,13 +572,15 @@ def integrate_scan(logodds, grid, pose, ranges, geometry, params):
                 out[ys[j], xs[j]] += v
     return np.clip(out, params.l_min, params.l_max)
 """
-ALL_BUT_NEW = SCAN - {"test_scan_new_array"}
+MAPS = SCAN - {"test_scan_new_array", "test_scan_bad_input"}
+"""The tests that compare maps; a variant whose every map is wrong fails them all."""
+ALL_BUT_NEW = MAPS | {"test_scan_bad_input"}  # the seed's loop checks nothing either
 WRONG_SCAN = {
     "seed_vectors_not_cleared": (SEED_NOT_CLEARED, ALL_BUT_NEW),
-    "seed_y_flipped": (scan_variant(update="out[-iy, ix] += v"), ALL_BUT_NEW),
+    "seed_y_flipped": (scan_variant(update="out[-iy, ix] += v"), MAPS),
     "flipud": (
         scan_variant(result="np.flipud(np.clip(out, params.l_min, params.l_max))"),
-        ALL_BUT_NEW,
+        MAPS,
     ),
     "seed_end_to_positive_edge": (
         scan_variant(
@@ -496,11 +614,11 @@ WRONG_SCAN = {
     ),
     "hit_marked_free": (
         scan_variant(increments_fix="increments = np.full(len(cells), params.l_free)"),
-        ALL_BUT_NEW,
+        MAPS,
     ),
     "hit_also_free": (
         scan_variant(increments_fix="increments[-1] += params.l_free if hit else 0.0"),
-        ALL_BUT_NEW,
+        MAPS,
     ),
     "max_range_makes_a_hit": (
         scan_variant(hit="True", dist="min(r, geometry.range_max, params.usable_range)"),
@@ -566,10 +684,15 @@ WRONG_SCAN = {
 # build_map variants carry their own scan integration (a correct loop, as a helper), so that
 # they do not depend on whichever integrate_scan shares their round.
 _BUILD = (
-    scan_variant().replace("def integrate_scan(", "def _my_scan(")
+    scan_variant()
+    .replace("def integrate_scan(", "def _my_scan(")
+    .replace("{", "{{")  # formatted once more, by build_variant
+    .replace("}", "}}")
     + """
 
 def build_map(log, grid, params, beam_stride=1):
+    if not isinstance(beam_stride, int) or beam_stride < 1 or log.n_scans == 0:
+        raise ValueError(f"beam_stride must be an integer >= 1, found {{beam_stride!r}}")
     logodds = {init}
     g = log.scan_geometry
     geometry = {geometry}
@@ -631,24 +754,17 @@ CORRECT_01 = {
     "world_to_cell": """
         def world_to_cell(points, origin, resolution):
             p = np.asarray(points, dtype=float)
-            return np.floor((p - np.asarray(origin)) / resolution).astype(int)
+            o = np.asarray(origin, dtype=float)
+            if not (np.isfinite(resolution) and resolution > 0):
+                raise ValueError(f"resolution must be a number > 0, found {resolution}")
+            if p.ndim == 0 or p.shape[-1] != 2 or not np.all(np.isfinite(p)):
+                raise ValueError(f"points must be finite, of shape (..., 2), found {p.shape}")
+            if o.shape != (2,) or not np.all(np.isfinite(o)):
+                raise ValueError(f"origin must be a finite point (x, y), found {o}")
+            return np.floor((p - o) / resolution).astype(int)
         """,
-    "bresenham": """
-        def bresenham(x0, y0, x1, y1):
-            # the error-term loop on the major axis, rounding ties up in the minor coordinate
-            x0, y0, x1, y1 = int(x0), int(y0), int(x1), int(y1)
-            dx, dy = x1 - x0, y1 - y0
-            swap = abs(dy) > abs(dx)
-            if swap:
-                x0, y0, x1, y1, dx, dy = y0, x0, y1, x1, dy, dx
-            m, sx = abs(dx), (1 if dx >= 0 else -1)
-            cells = []
-            for t in range(m + 1):
-                num = 2 * t * dy + m  # minor = y0 + floor((2 t dy + m) / (2 m))
-                minor = y0 + (num // (2 * m) if m else 0)
-                cells.append((minor, x0 + sx * t) if swap else (x0 + sx * t, minor))
-            return np.array(cells, dtype=np.int64)
-        """,
+    "bresenham": CELL_INDEX + _BRES_LOOP.format(convert=CHECKED),
+    "grid_traversal": _AW_LOOP.format(tie="<="),
 }
 CORRECT_02 = {
     # values are right; its overflow warning for very negative l cannot be seen from the
@@ -672,15 +788,17 @@ def test_other_correct_answers_score_full_marks(notebook: str, tmp_path: Path) -
 
 # ----------------------------------------------------------------------------- carry-over
 def test_a_broken_carry_over_is_named_in_the_failures_of_what_uses_it(tmp_path: Path) -> None:
-    """02 awards no points for the carry-over functions; a correct integrate_scan that traces
-    with a broken bresenham loses its map tests, and the message says where to look.
+    """A correct integrate_scan tracing with a broken bresenham loses its maps, told why.
+
+    02 awards no points for the carry-over functions; the failure messages say where to look.
     """
     first_octant = textwrap.dedent(WRONG_BRES["first_octant"][0])
     carry = solution_source(ref01, "world_to_cell") + "\n\n\n" + first_octant
     overrides = {"integrate_scan": scan_variant(), "build_map": build_variant()}
     result = grade(minimal_notebook(NB02, overrides, carry_over=carry), tmp_path)
     assert {t.exercise for t in result.tests} == {e.name for e in exercises_in(NB02)}
-    assert failed(result) == SCAN | BUILD  # new_array too: an empty line breaks the loop
+    # new_array too (an empty line breaks the loop); the input checks come before any tracing
+    assert failed(result) == (SCAN | BUILD) - {"test_scan_bad_input", "test_build_map_bad_input"}
     for t in result.tests:
         if not t.passed:
             assert t.message.startswith("the carry-over cell's bresenham is wrong"), t.message
@@ -691,4 +809,4 @@ def test_a_broken_carry_over_is_named_in_the_failures_of_what_uses_it(tmp_path: 
         tmp_path,
         "ref_build",
     )
-    assert failed(result) == SCAN
+    assert failed(result) == SCAN - {"test_scan_bad_input"}
