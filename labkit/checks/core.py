@@ -12,10 +12,22 @@ back and a hint) when the answer is wrong. Register it for an exercise with
           expected: -3.141592653589793
           got:      3.141592653589793
           hint:     [-pi, pi) includes -pi but not pi ...
+
+An exercise that calls the student's other exercises (the catalogue's ``uses``: ``build_map``
+calls ``integrate_scan``) is checked after its helpers: :func:`run_checks` finds the helpers the
+function calls in its own namespace (:mod:`labkit.checks.dependencies`), runs their checks
+quietly, and a report whose helper fails says so first::
+
+    build_map calls your integrate_scan, which fails 2 of 9 of its checks: fix integrate_scan
+    first (check(integrate_scan)); the results below may be caused by it.
+    build_map: 1 of 5 checks pass
+    ...
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import sysconfig
 import traceback
 from collections.abc import Callable
@@ -25,11 +37,13 @@ from typing import Any
 
 import numpy as np
 
+from labkit.checks.dependencies import called_helpers
 from labkit.exercises import get_exercise
 
 __all__ = [
     "CheckReport",
     "CheckResult",
+    "HelperNote",
     "KitError",
     "Mismatch",
     "check",
@@ -78,17 +92,54 @@ class CheckResult:
     detail: str = ""
 
 
+@dataclass(frozen=True)
+class HelperNote:
+    """A helper the checked function calls (another exercise of the student's) that fails.
+
+    Attributes
+    ----------
+    caller, helper : str
+        The exercise checked, and the exercise it calls.
+    implemented : bool
+        Whether the helper is implemented (its stub raises NotImplementedError).
+    failed, total : int
+        How many of the helper's checks fail, of how many.
+    """
+
+    caller: str
+    helper: str
+    implemented: bool
+    failed: int = 0
+    total: int = 0
+
+    def text(self, caller_passed: bool) -> str:
+        """The report's line: the helper first, unless the caller passes all its checks."""
+        if not self.implemented:
+            what = "is not implemented yet"
+            fix = f"fill in {self.helper} first"
+        else:
+            what = f"fails {self.failed} of {self.total} of its checks"
+            fix = f"fix {self.helper} {'too' if caller_passed else 'first'}"
+        line = f"{self.caller} calls your {self.helper}, which {what}: {fix} (check({self.helper}))"
+        return line + ("." if caller_passed else "; the results below may be caused by it.")
+
+
 @dataclass
 class CheckReport:
-    """All public checks of one exercise, run on one function."""
+    """All public checks of one exercise, run on one function.
+
+    ``helpers`` are the notes on the student's other exercises that the function calls and
+    that fail their own checks; the report shows them first.
+    """
 
     exercise: str
     implemented: bool
     results: list[CheckResult] = field(default_factory=list)
+    helpers: list[HelperNote] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
-        """Whether the function is implemented and passes every check."""
+        """Whether the function is implemented and passes every check (its helpers aside)."""
         return self.implemented and all(r.passed for r in self.results)
 
     def __str__(self) -> str:
@@ -98,7 +149,7 @@ class CheckReport:
         head = f"{self.exercise}: {n_ok} of {len(self.results)} checks pass"
         if self.passed:
             head += ". Well done!"
-        lines = [head]
+        lines = [note.text(self.passed) for note in self.helpers] + [head]
         for r in self.results:
             lines.append(f"  {'✔' if r.passed else '✘'} {r.title}")
             if r.detail:
@@ -159,17 +210,32 @@ _LIBRARY_DIRS = tuple(
 )
 
 
+def _raised_by(exc: BaseException, fn: Callable[..., Any]) -> bool:
+    """Whether ``fn``'s own code raised ``exc`` (not a helper it calls); True if unknown."""
+    code = getattr(fn, "__code__", None)
+    tb = exc.__traceback__
+    if code is None or tb is None:
+        return True
+    while tb.tb_next is not None:
+        tb = tb.tb_next
+    return tb.tb_frame.f_code is code
+
+
 class KitError(RuntimeError):
     """A problem of the kit itself (a missing fixture, say), not of the student's function."""
 
 
-def run_checks(fn: Callable[..., Any]) -> CheckReport:
+def run_checks(fn: Callable[..., Any], *, helpers: bool = True) -> CheckReport:
     """Run the public checks of the exercise named like ``fn``; return the report, print nothing.
 
     Parameters
     ----------
     fn : callable
         The student's function; its ``__name__`` says which exercise it is.
+    helpers : bool
+        Also check, quietly, the student's other exercises that ``fn`` calls (the catalogue's
+        ``uses``, found in ``fn``'s namespace), and put a note at the top of the report for
+        each one that fails (:class:`HelperNote`).
 
     Returns
     -------
@@ -183,7 +249,27 @@ def run_checks(fn: Callable[..., Any]) -> CheckReport:
     name = getattr(fn, "__name__", None)
     if not callable(fn) or name is None:
         raise TypeError(f"check() takes your exercise function, found {type(fn).__name__}")
-    get_exercise(name)
+    exercise = get_exercise(name)
+    report = _run(name, fn)
+    if helpers and report.implemented:
+        report.helpers = _helper_notes(name, called_helpers(fn, exercise.uses))
+    return report
+
+
+def _helper_notes(caller: str, found: dict[str, Callable[..., Any]]) -> list[HelperNote]:
+    """Run each helper's checks quietly (its prints swallowed); a note for each that fails."""
+    notes = []
+    for helper, fn in found.items():
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            sub = _run(helper, fn)
+        failed = sum(not r.passed for r in sub.results)
+        if not sub.implemented or failed:
+            notes.append(HelperNote(caller, helper, sub.implemented, failed, len(sub.results)))
+    return notes
+
+
+def _run(name: str, fn: Callable[..., Any]) -> CheckReport:
+    """The report of exercise ``name``'s checks on ``fn`` (whatever ``fn`` is called)."""
     report = CheckReport(exercise=name, implemented=True)
     for i, (title, run) in enumerate(registered(name)):
         try:
@@ -191,7 +277,7 @@ def run_checks(fn: Callable[..., Any]) -> CheckReport:
         except KitError:
             raise
         except NotImplementedError as exc:
-            if i == 0:  # the stub: nothing else to say
+            if i == 0 and _raised_by(exc, fn):  # the stub: nothing else to say
                 report.implemented = False
                 report.results.clear()
                 break
