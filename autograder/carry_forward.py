@@ -32,18 +32,23 @@ True
 
 from __future__ import annotations
 
+import copy
 import importlib
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pytest
 from numpy.typing import NDArray
 
 from labkit.exercises import get_exercise
 from labkit.scan import ScanGeometry
 
 __all__ = [
+    "CARRIED",
+    "Carried",
     "Helpers",
     "build_map",
     "integrate_scan",
@@ -93,28 +98,61 @@ def reference_helpers() -> Helpers:
     return Helpers(_reference_function, "reference")
 
 
-def student_helpers(student: Any) -> Helpers:
+def student_helpers(student: Any, differs: set[str] | None = None) -> Helpers:
     """The student's own functions as helpers (``student`` is the plugin's ``student`` fixture).
 
     Each call goes through ``student.NAME.call`` (copies in, copies out); a
     ``numpy.random.Generator`` argument is then set to the state the student's function left
     its copy in, so the random stream goes on as in the student's own dependent function.
     A helper that raises raises :class:`autograder.plugin.StudentError`.
+
+    Parameters
+    ----------
+    student : autograder.plugin.Student
+        The graded namespace's functions.
+    differs : set of str, optional
+        If given, every call is also made to the reference on copies of the same inputs
+        (the same random numbers), and the names of the helpers whose answer differed from the
+        reference's are added to it: these are the helpers the feedback names.
     """
 
     def lookup(name: str) -> Callable[..., Any]:
         fn = getattr(student, name)
 
         def call(*args: Any, **kwargs: Any) -> Any:
+            before = copy.deepcopy((args, kwargs)) if differs is not None else None
             done = fn.call(*args, **kwargs)
             _advance_generators(args, done.args)
             _advance_generators(kwargs, done.kwargs)
+            if before is not None and differs is not None and name not in differs:
+                if not _agrees(name, done.result, _reference_function(name), *before):
+                    differs.add(name)
             return done.result
 
         call.__name__ = name
         return call
 
     return Helpers(lookup, "student")
+
+
+_UP_TO_A_CONSTANT = frozenset({"ips_likelihood"})
+"""Helpers whose answers are equivalent up to an additive constant (a log-likelihood)."""
+
+
+def _agrees(
+    name: str, got: Any, reference: Callable[..., Any], args: Any, kwargs: dict[str, Any]
+) -> bool:
+    """Whether ``got`` is what ``reference(*args, **kwargs)`` returns (tolerances of 1e-9)."""
+    try:
+        want = reference(*args, **kwargs)
+        a, b = np.asarray(got, dtype=np.float64), np.asarray(want, dtype=np.float64)
+    except (TypeError, ValueError):  # ragged or not numbers: the student's answer is not it
+        return False
+    if a.shape != b.shape:
+        return False
+    if name in _UP_TO_A_CONSTANT and a.size:
+        a, b = a - a.flat[0], b - b.flat[0]
+    return bool(np.allclose(a, b, rtol=1e-9, atol=1e-9, equal_nan=True))
 
 
 def _advance_generators(before: Any, after: Any) -> None:
@@ -301,3 +339,71 @@ def build_map(h: Helpers, log: Any, grid: Any, params: Any, beam_stride: int = 1
             dtype=np.float64,
         )
     return lo
+
+
+# ----------------------------------------------------------------------------- the plugin part
+@dataclass(frozen=True)
+class Carried:
+    """A test that passed only given the student's own helpers.
+
+    Attributes
+    ----------
+    helpers : tuple of str
+        The helpers whose answers differed from the reference's during the test (sorted);
+        may be empty when the difference was in the random numbers they drew.
+    """
+
+    helpers: tuple[str, ...]
+
+    def describe(self, exercise: str) -> str:
+        """One line for the feedback, e.g. ``graded given your own ips_likelihood ...``."""
+        if not self.helpers:
+            return f"{exercise} is right given what your own helpers return (graded with them)"
+        names = ", ".join(self.helpers)
+        return (
+            f"{exercise} is right given your own {names} (graded with them): the mistake is "
+            f"in {names}, and costs points there only"
+        )
+
+
+CARRIED = pytest.StashKey[Carried]()
+"""Stash key of a test item that passed given the student's helpers."""
+
+
+@pytest.fixture
+def given() -> Helpers:
+    """The helpers a dependent exercise's test computes its expectations with.
+
+    The reference's helpers; when the test fails with them, :func:`pytest_pyfunc_call` runs
+    it once more with the student's own (error carried forward).
+    """
+    return reference_helpers()
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_pyfunc_call(pyfuncitem: pytest.Function) -> bool | None:
+    """Run a test that takes ``given``; if it fails, once more with the student's helpers.
+
+    Only tests of an exercise with :attr:`~labkit.exercises.Exercise.uses`, and only after a
+    wrong answer (an assertion or ``pytest.fail``), not after an error or a time-out.
+    """
+    if "given" not in pyfuncitem.funcargs:
+        return None
+    marker = pyfuncitem.get_closest_marker("exercise")
+    uses = get_exercise(marker.args[0]).uses if marker is not None and marker.args else ()
+    names = pyfuncitem._fixtureinfo.argnames
+    args = {name: pyfuncitem.funcargs[name] for name in names}
+    if not uses or "student" not in pyfuncitem.funcargs:
+        pyfuncitem.obj(**args)
+        return True
+    try:
+        pyfuncitem.obj(**args)
+    except (AssertionError, pytest.fail.Exception) as plain:
+        differs: set[str] = set()
+        args["given"] = student_helpers(pyfuncitem.funcargs["student"], differs)
+        try:
+            pyfuncitem.obj(**args)
+        except (Exception, pytest.fail.Exception):
+            raise plain from None
+        pyfuncitem.stash[CARRIED] = Carried(tuple(sorted(differs)))
+    return True

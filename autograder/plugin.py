@@ -89,6 +89,10 @@ class TestOutcome:
         (no such function), ``"boundary"`` (a result that may not cross from the jail),
         ``"timeout"`` or ``"crash"`` (the jail). A :class:`~autograder.jail.Kind`, itself a
         string.
+    carried_forward : str
+        For a test of a dependent exercise that passed only given the student's own helpers
+        (:mod:`autograder.carry_forward`): one line saying so and naming the helpers whose
+        answers differed; ``""`` otherwise.
     """
 
     __test__ = False  # not a test class, whatever pytest thinks of the name
@@ -101,6 +105,7 @@ class TestOutcome:
     message: str = ""
     nodeid: str = ""
     kind: Kind = Kind.OK
+    carried_forward: str = ""
 
 
 @dataclass
@@ -316,8 +321,11 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    """Register the hidden tests' markers and the error-carried-forward plugin."""
     config.addinivalue_line("markers", "points(n): what a hidden test is worth")
     config.addinivalue_line("markers", "exercise(name): the exercise a hidden test grades")
+    if not config.pluginmanager.has_plugin("autograder.carry_forward"):
+        config.pluginmanager.import_plugin("autograder.carry_forward")
 
 
 def _session(config: pytest.Config) -> GradingSession | None:
@@ -374,6 +382,14 @@ def pytest_collection_modifyitems(
         if grading is not None:
             grading.problems.extend(problems)
         raise pytest.UsageError("hidden tests are malformed:\n  " + "\n  ".join(problems))
+
+
+def _carried_note(item: pytest.Item, exercise: str) -> str:
+    """The feedback line of a test that passed given the student's helpers, else ``""``."""
+    from autograder.carry_forward import CARRIED
+
+    carried = item.stash.get(CARRIED, None)
+    return carried.describe(exercise) if carried is not None else ""
 
 
 def _is_points(value: Any) -> bool:
@@ -451,6 +467,7 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
                     message="" if passed else state["message"] or "failed",
                     nodeid=item.nodeid,
                     kind=Kind.OK if passed else state.get("kind", Kind.FAILED),
+                    carried_forward=_carried_note(item, state["exercise"]) if passed else "",
                 )
             )
     return report

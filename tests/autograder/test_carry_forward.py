@@ -180,3 +180,112 @@ def test_every_dependent_exercise_has_a_composition() -> None:
             assert get_exercise(helper).name != exercise.name
         if exercise.uses:
             assert callable(getattr(cf, exercise.name, None)), exercise.name
+
+
+# ----------------------------------------------------------------------------- through pytest
+HIDDEN_02 = '''
+import numpy as np
+import pytest
+
+from autograder import carry_forward as cf
+from labkit.grid import GridSpec
+from labkit.mapping import MappingParams
+from labkit.scan import ScanGeometry
+from labkit.world.log import RunLog
+
+{others}
+
+@pytest.mark.exercise("build_map")
+@pytest.mark.points({points})
+def test_build_map_given_integrate_scan(student, given):
+    """The map of a three-scan run."""
+    geo = ScanGeometry(0.0, np.pi / 2, 4, 0.1, 5.0)
+    poses = np.array([[1.1, 1.2, 0.0], [1.5, 1.3, 0.3], [2.0, 1.1, 0.6]])
+    log = RunLog(name="three", source="test", scan_geometry=geo, scan_t=[0.0, 1.0, 2.0],
+                 scan_ranges=[[1.0, 2.0, np.inf, 0.5]] * 3, scan_pose=poses, scan_odom_pose=poses)
+    grid = GridSpec(0.25, 16, 16)
+    params = MappingParams(l_max=1.0)
+    got = student.build_map(log, grid, params)
+    want = cf.build_map(given, log, grid, params)
+    assert np.allclose(got, want), "build_map is not integrate_scan scan after scan"
+'''
+
+BUILD_MAP = """
+import numpy as np
+def build_map(log, grid, params, beam_stride=1):
+    lo = np.full(grid.shape, params.l_prior)
+    for pose, ranges in zip(log.scan_pose, log.scan_ranges):
+        lo = integrate_scan(lo, grid, pose, ranges, log.scan_geometry, params)
+    return lo
+"""
+
+UNCLAMPED_INTEGRATE_SCAN = """
+import numpy as np
+from solutions.occupancy_mapping import _scan_increments
+def integrate_scan(logodds, grid, pose, ranges, geometry, params):
+    out = np.array(logodds, dtype=float)
+    flat, weights = _scan_increments(grid, pose, ranges, geometry, params)
+    np.add.at(out.reshape(-1), flat, weights)
+    return out  # never clamped: the helper's mistake
+"""
+
+
+def _hidden_dir(tmp_path):  # type: ignore[no-untyped-def]
+    from labkit.exercises import exercises_in
+
+    others = "\n".join(
+        f'@pytest.mark.exercise("{e.name}")\n@pytest.mark.points({e.points})\n'
+        f"def test_{e.name}(student):\n    pass\n"
+        for e in exercises_in("02_occupancy_mapping")
+        if e.name != "build_map"
+    )
+    from labkit.exercises import get_exercise
+
+    source = HIDDEN_02.format(others=others, points=get_exercise("build_map").points)
+    (tmp_path / "test_02_occupancy_mapping.py").write_text(source)
+    return tmp_path
+
+
+def _namespace(*sources: str) -> dict:  # type: ignore[type-arg]
+    namespace: dict = {}  # type: ignore[type-arg]
+    for source in sources:
+        exec(compile(source, "<cell>", "exec"), namespace)
+    return namespace
+
+
+def test_a_right_build_map_over_a_wrong_integrate_scan_keeps_its_points(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from autograder.grade import run_hidden_tests
+
+    namespace = _namespace(UNCLAMPED_INTEGRATE_SCAN, BUILD_MAP)
+    outcomes = run_hidden_tests("02_occupancy_mapping", namespace, hidden_dir=_hidden_dir(tmp_path))
+    (test,) = [o for o in outcomes if o.exercise == "build_map"]
+    assert test.passed and test.points == test.max_points
+    assert "integrate_scan" in test.carried_forward, test.carried_forward
+
+
+def test_a_wrong_build_map_loses_its_points_whatever_its_helpers(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from autograder.grade import run_hidden_tests
+
+    first_scan_only = BUILD_MAP.replace(
+        "zip(log.scan_pose, log.scan_ranges)", "zip(log.scan_pose[:1], log.scan_ranges[:1])"
+    )
+    namespace = _namespace(UNCLAMPED_INTEGRATE_SCAN, first_scan_only)
+    outcomes = run_hidden_tests("02_occupancy_mapping", namespace, hidden_dir=_hidden_dir(tmp_path))
+    (test,) = [o for o in outcomes if o.exercise == "build_map"]
+    assert not test.passed and test.points == 0
+    assert test.carried_forward == ""
+    assert "integrate_scan scan after scan" in test.message
+
+
+def test_a_right_build_map_over_a_right_helper_passes_plainly(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from autograder.grade import run_hidden_tests
+
+    right = UNCLAMPED_INTEGRATE_SCAN.replace(
+        "return out  # never clamped: the helper's mistake",
+        "return np.clip(out, params.l_min, params.l_max)",
+    )
+    outcomes = run_hidden_tests(
+        "02_occupancy_mapping", _namespace(right, BUILD_MAP), hidden_dir=_hidden_dir(tmp_path)
+    )
+    (test,) = [o for o in outcomes if o.exercise == "build_map"]
+    assert test.passed and test.carried_forward == ""
