@@ -174,7 +174,14 @@ def _circular_mean(yaw: FloatArray, w: FloatArray) -> float:
 
 
 def pose_cases() -> dict[str, Any]:
-    """The weighted mean poses (circular mean of yaw) of ``estimate_pose``'s cases."""
+    """The weighted mean poses (circular mean of yaw) of ``estimate_pose``'s cases.
+
+    Returns
+    -------
+    dict
+        By case: the inputs, ``pose``, and three mistakes' values (the unweighted mean
+        position, the weights not divided by their sum, the yaws' arithmetic mean).
+    """
     out = {}
     for name, (p, w) in estimate.POSE_CASES.items():
         pose = [
@@ -186,6 +193,11 @@ def pose_cases() -> dict[str, Any]:
             "particles": floats_json(p),
             "weights": floats_json(w),
             "pose": floats_json(np.array(pose)),
+            "mistakes": {
+                "unweighted": floats_json(p[:, :2].mean(axis=0)),
+                "not_normalised": floats_json(w @ p[:, :2]),
+                "arithmetic_yaw": float(np.sum(w * p[:, 2]) / w.sum()),
+            },
         }
     return out
 

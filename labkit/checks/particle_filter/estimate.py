@@ -26,7 +26,9 @@ POSE_CASES = {
         np.array([0.4, 0.3, 0.2, 0.1]),
     ),
 }
-"""(particles, weights) of ``estimate_pose``'s checks, by case (their poses are stored)."""
+"""(particles, weights) of ``estimate_pose``'s checks, by case. Stored for each: the pose, and
+the ``mistakes``: the unweighted mean position, the weights not divided by their sum, the
+arithmetic mean of the yaws."""
 
 
 def _pose_call(fn: Fn, particles: FloatArray, w: FloatArray) -> tuple[FloatArray, Any, Text]:
@@ -50,22 +52,22 @@ def _pose_call(fn: Fn, particles: FloatArray, w: FloatArray) -> tuple[FloatArray
 
 def _compare_pose(fn: Fn, name: str) -> None:
     particles, w = POSE_CASES[name]
-    want = stored_floats(stored("estimate_pose", name, particles=particles, weights=w)["pose"])
+    case = stored("estimate_pose", name, particles=particles, weights=w)
+    want, mistakes = stored_floats(case["pose"]), case["mistakes"]
     g, got, shown = _pose_call(fn, particles, w)
     if not np.allclose(g[:2], want[:2], rtol=0, atol=1e-9):
-        if np.allclose(g[:2], particles[:, :2].mean(axis=0), rtol=0, atol=1e-9):
+        if np.allclose(g[:2], stored_floats(mistakes["unweighted"]), rtol=0, atol=1e-9):
             hint = (
                 "you average the particles without their weights (as the seed lab did): "
                 "x = sum(w * x) / sum(w), likewise y"
             )
-        elif np.allclose(g[:2], w @ particles[:, :2], rtol=0, atol=1e-9):
+        elif np.allclose(g[:2], stored_floats(mistakes["not_normalised"]), rtol=0, atol=1e-9):
             hint = "these weights do not sum to 1: divide by their sum, x = sum(w * x) / sum(w)"
         else:
             hint = "x and y are the weighted means sum(w * x) / sum(w), sum(w * y) / sum(w)"
         raise Mismatch(shown, want, got, hint)
     if not abs(float(normalize_angle(g[2] - want[2]))) <= 1e-9:
-        yaw = particles[:, 2]
-        if abs(g[2] - np.sum(w * yaw) / w.sum()) <= 1e-9:
+        if abs(g[2] - mistakes["arithmetic_yaw"]) <= 1e-9:
             hint = (
                 "an arithmetic mean of yaws fails across +-pi (3.1 and -3.1 average to 0, "
                 "pointing the opposite way): use the circular mean atan2(sum(w sin(yaw)), "
