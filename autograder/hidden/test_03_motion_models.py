@@ -1,5 +1,11 @@
-"""Hidden tests of notebook 03 (motion models): ``velocity_motion`` (4 points),
-``sample_motion_velocity`` (4) and ``sample_motion_odometry`` (5).
+"""Hidden tests of notebook 03 (motion models).
+
+``velocity_motion`` (4 points: 1 per test, 0.5 for ``velocity_motion_wrapped`` and
+``velocity_motion_bad_input``), ``sample_motion_velocity`` (4: 1 per test, 0.5 for
+``velocity_sampler_noiseless`` and ``velocity_sampler_bad_input``) and ``sample_motion_odometry``
+(5: 1 per test, 0.5 for ``odometry_noiseless`` and ``odometry_bad_input``). The bad-input tests
+came with issue 14 (every promise of a stub's docstring graded); their points were taken from the
+tests of wrapping and of the noiseless case, which other tests also exercise.
 
 Instructors only. Loaded by path by :func:`autograder.grade.grade_notebook` with the plugin
 :mod:`autograder.plugin` (fixtures ``student`` and ``ref``). The deterministic model is compared
@@ -28,7 +34,12 @@ alphas in the wrong order           sampler moments and each_alpha
 np.random / a generator inside      the sampler's rng test only
 table 5.6 as printed (rot1 = pi)    odometry_backward
 the seed's odometry model           every odometry test but rng
+no input checks at all              the function's bad_input test
 ==================================  ==============================================
+
+``velocity_motion``'s docstring also allows arrays of velocities, one per pose; no test asks for
+them, because the kit accepts a student's ``velocity_motion`` with a scalar ``if omega == 0``
+branch (``tests/autograder/test_hidden_03.py``, ``CORRECT``), which cannot take arrays.
 
 Failure messages show one offending case at most, never the inputs in bulk.
 """
@@ -42,11 +53,13 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from autograder.hidden._common import TWO_PI, Refusal, as_array, assert_refuses, wrap
+
 VM = pytest.mark.exercise("velocity_motion")
 SMV = pytest.mark.exercise("sample_motion_velocity")
 SMO = pytest.mark.exercise("sample_motion_odometry")
-
-TWO_PI = 2.0 * math.pi
+MISTAKE = pytest.mark.misconception
+HINT = pytest.mark.hint
 ATOL = 1e-9
 """Deterministic comparisons: absolute and relative tolerance, metres and radians."""
 N = 20_000
@@ -61,28 +74,16 @@ NAMES = ("x", "y", "theta")
 
 
 # ----------------------------------------------------------------------------- helpers
-def _wrap(a: Any) -> np.ndarray:
-    return np.mod(np.asarray(a, dtype=np.float64) + math.pi, TWO_PI) - math.pi
-
-
 def _array(value: Any, call: str, shape: tuple[int, ...]) -> np.ndarray:
     """``value`` as a finite float64 array of ``shape``, or fail saying what came back."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        pytest.fail(f"{call} returned a {type(value).__name__}, expected an array of floats")
-    if arr.shape != shape:
-        pytest.fail(f"{call} returned shape {arr.shape}, expected {shape}")
-    if not np.all(np.isfinite(arr)):
-        pytest.fail(f"{call} returned nan or inf")
-    return arr
+    return as_array(value, call, shape, finite=True)
 
 
 def _assert_poses(got: np.ndarray, want: np.ndarray, call: str, atol: float = ATOL) -> None:
     """Positions within ``atol`` (+ rtol 1e-9), headings equal modulo 2 pi within ``atol``."""
     tol = atol + ATOL * np.abs(want[..., :2])
     pos_bad = np.any(~(np.abs(got[..., :2] - want[..., :2]) <= tol), axis=-1)
-    th_bad = ~(np.abs(_wrap(got[..., 2] - want[..., 2])) <= atol + ATOL * np.abs(want[..., 2]))
+    th_bad = ~(np.abs(wrap(got[..., 2] - want[..., 2])) <= atol + ATOL * np.abs(want[..., 2]))
     bad = np.flatnonzero(np.atleast_1d(pos_bad | th_bad))
     if bad.size:
         g, w = got.reshape(-1, 3)[bad[0]], want.reshape(-1, 3)[bad[0]]
@@ -108,7 +109,7 @@ def _random_poses(rng: np.random.Generator, n: int) -> np.ndarray:
 def _deviations(samples: np.ndarray, centre: np.ndarray) -> np.ndarray:
     """Samples minus the noiseless pose, headings as wrapped differences: (n, 3)."""
     d = samples - centre
-    d[:, 2] = _wrap(d[:, 2])
+    d[:, 2] = wrap(d[:, 2])
     return d
 
 
@@ -163,9 +164,9 @@ def _assert_marginals(got: np.ndarray, want: np.ndarray, centre: np.ndarray, cas
 
 
 def _assert_rng(sample: Any, case: str) -> None:
-    """``sample(n, rng)`` (a :class:`~autograder.plugin.StudentCall`, ``rng`` its last
-    argument) draws its noise from ``rng``, and only from it.
+    """Fail unless ``sample(n, rng)`` draws its noise from ``rng``, and only from it.
 
+    ``sample`` returns a :class:`~autograder.plugin.StudentCall` whose last argument is ``rng``.
     Same seed, same samples, whatever the global ``np.random`` state; a second call with the
     generator as the first call left it gives other samples; other seeds differ; the
     generator's state advances; particles at one pose get different noise. (The student's
@@ -221,8 +222,10 @@ def _vm_case(
 
 @VM
 @pytest.mark.points(1)
+@MISTAKE("x += d sin(theta), y += d cos(theta): x and y swapped")
+@HINT("Eq. 5.9: x' = x - (v/w) sin(theta) + (v/w) sin(theta + w dt); x goes with cos(theta).")
 def test_velocity_motion_arcs(student: Any, ref: Any) -> None:
-    """Forward arcs, left and right, from random poses: the exact arc (headings modulo 2 pi)."""
+    """Driving forward along an arc, left and right, ends where the exact arc ends."""
     rng = np.random.default_rng(544_311)
     for _ in range(30):
         poses = _random_poses(rng, 20)
@@ -233,8 +236,10 @@ def test_velocity_motion_arcs(student: Any, ref: Any) -> None:
 
 @VM
 @pytest.mark.points(1)
+@MISTAKE("no straight-line branch: v / omega divides by zero")
+@HINT("For |omega| < 1e-9 rad/s drive the straight line x' = x + v dt cos(theta).")
 def test_velocity_motion_straight(student: Any, ref: Any) -> None:
-    """Omega = 0 and |omega| <= 1e-11 rad/s, forwards and backwards: the straight line, 1e-7 m."""
+    """With omega zero or almost zero the robot drives a straight line, forwards or backwards."""
     rng = np.random.default_rng(544_312)
     for omega in (0.0, -0.0, 1e-12, -1e-12, 1e-11, -3e-12):
         for sign in (1.0, -1.0):
@@ -244,9 +249,11 @@ def test_velocity_motion_straight(student: Any, ref: Any) -> None:
 
 
 @VM
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@MISTAKE("heading not wrapped to [-pi, pi)")
+@HINT("Wrap the final heading theta + omega dt to [-pi, pi), as wrap_angle does.")
 def test_velocity_motion_wrapped(student: Any, ref: Any) -> None:
-    """Turns across +-pi and over several turns: headings in [-pi, pi), equal to the model's."""
+    """Turns across +-pi and over several turns end with headings wrapped to [-pi, pi)."""
     rng = np.random.default_rng(544_313)
     for k in range(20):
         poses = _random_poses(rng, 20)
@@ -266,8 +273,10 @@ def test_velocity_motion_wrapped(student: Any, ref: Any) -> None:
 
 @VM
 @pytest.mark.points(1)
+@MISTAKE("abs(v): backward motion driven forwards")
+@HINT("A negative v drives backwards: keep its sign; one pose (3,) gives one pose back.")
 def test_velocity_motion_backward_and_one_pose(student: Any, ref: Any) -> None:
-    """Backward arcs (v < 0); one pose (3,) gives one pose (3,); the input is not modified."""
+    """Backward arcs work; one pose (3,) gives one pose (3,); the input is not modified."""
     rng = np.random.default_rng(544_314)
     for _ in range(20):
         poses = _random_poses(rng, 20)
@@ -283,6 +292,24 @@ def test_velocity_motion_backward_and_one_pose(student: Any, ref: Any) -> None:
         )
         got = _array(result.result, call, (3,))
         _assert_poses(got, ref.velocity_motion(pose.copy(), v, omega, 1.0), call)
+
+
+@VM
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("Check the poses' shape, that every number is finite and that dt >= 0; raise ValueError.")
+def test_velocity_motion_bad_input(student: Any) -> None:
+    """Poses of a wrong shape, non-finite numbers or a negative dt raise ValueError."""
+    p = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 0.5]])
+    cases: list[Refusal] = [
+        ("poses of shape (4,)", (np.zeros(4), 0.5, 0.1, 1.0), ""),
+        ("poses of shape (2, 2)", (np.zeros((2, 2)), 0.5, 0.1, 1.0), ""),
+        ("a pose with nan", (np.array([0.0, math.nan, 0.0]), 0.5, 0.1, 1.0), ""),
+        ("v = nan", (p, math.nan, 0.1, 1.0), ""),
+        ("omega = inf", (p, 0.5, math.inf, 1.0), ""),
+        ("dt = -1", (p, 0.5, 0.1, -1.0), ""),
+    ]
+    assert_refuses(student.velocity_motion, "velocity_motion", cases)
 
 
 # ----------------------------------------------------------------------- sample_motion_velocity
@@ -302,9 +329,11 @@ def _smv(fn: Any, pose: np.ndarray, n: int, v: float, w: float, dt: float, alpha
 
 
 @SMV
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@MISTAKE("heading not wrapped to [-pi, pi)")
+@HINT("With every alpha zero the sampler is exactly velocity_motion, heading wrapped.")
 def test_velocity_sampler_noiseless(student: Any, ref: Any) -> None:
-    """All alphas zero: exactly the velocity motion model, wrapped; shapes; no mutation."""
+    """With every alpha zero the samples are exactly the velocity motion; the input is kept."""
     rng = np.random.default_rng(544_321)
     zero = (0.0,) * 6
     for v, omega, dt in [*SMV_COMMANDS, (0.9, 2.5, 2.0)]:
@@ -331,10 +360,11 @@ def test_velocity_sampler_noiseless(student: Any, ref: Any) -> None:
 
 @SMV
 @pytest.mark.points(1)
+@MISTAKE("variance used as standard deviation")
+@HINT("Table 5.3 gives variances: the noise's standard deviation is their square root.")
 def test_velocity_sampler_moments(student: Any, ref: Any) -> None:
-    """Mean and covariance of 20000 samples equal the model's, backwards and clockwise too;
-    the spread grows in proportion to the speed (analytic: sqrt(alpha1) |v| dt).
-    """
+    """The samples' mean and covariance are the model's; the spread grows with the speed."""
+    # 20000 samples, backwards and clockwise too; analytic spread sqrt(alpha1) |v| dt
     pose = np.array([2.0, -1.0, 0.7])
     for k, (v, omega, dt) in enumerate(SMV_COMMANDS):
         case = f"sample_motion_velocity(v={v}, omega={omega}, dt={dt}, alphas={SMV_ALPHAS})"
@@ -365,8 +395,10 @@ def test_velocity_sampler_moments(student: Any, ref: Any) -> None:
 
 @SMV
 @pytest.mark.points(1)
+@MISTAKE("alphas in the wrong places (alpha2 and alpha3 swapped)")
+@HINT("alpha1, alpha2 scale the noise on v; alpha3, alpha4 on omega; alpha5, alpha6 on gamma.")
 def test_velocity_sampler_each_alpha(student: Any, ref: Any) -> None:
-    """One alpha at a time: the marginals' distributions equal the model's (KS tests)."""
+    """Each alpha alone adds the model's noise, in the right place (distributions compared)."""
     pose = np.array([-1.0, 3.0, -2.0])
     n = 5000
     for i in range(6):
@@ -385,8 +417,10 @@ def test_velocity_sampler_each_alpha(student: Any, ref: Any) -> None:
 
 @SMV
 @pytest.mark.points(1)
+@MISTAKE("noise not drawn from rng (np.random, or a new generator every call)")
+@HINT("Draw every random number from the rng argument: rng.normal(...) or rng.standard_normal.")
 def test_velocity_sampler_rng(student: Any) -> None:
-    """The noise comes from ``rng`` alone: reproducible, fresh on every call, per particle."""
+    """The noise comes from rng alone: reproducible, fresh on every call, one per particle."""
     alphas = (0.05,) * 6
     _assert_rng(
         lambda n, rng: student.sample_motion_velocity.call(
@@ -394,6 +428,24 @@ def test_velocity_sampler_rng(student: Any) -> None:
         ),
         "sample_motion_velocity",
     )
+
+
+@SMV
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("Check the poses, that v, omega are finite, dt >= 0 and six alphas >= 0; raise ValueError.")
+def test_velocity_sampler_bad_input(student: Any) -> None:
+    """An empty or non-finite set, dt < 0 or alphas that are not six numbers >= 0 raise."""
+    p, a, g = np.zeros((4, 3)), SMV_ALPHAS, np.random.default_rng(0)
+    cases: list[Refusal] = [
+        ("no particles (shape (0, 3))", (np.zeros((0, 3)), 0.5, 0.1, 1.0, a, g), ""),
+        ("a particle with inf", (np.array([[0.0, math.inf, 0.0]]), 0.5, 0.1, 1.0, a, g), ""),
+        ("v = nan", (p, math.nan, 0.1, 1.0, a, g), ""),
+        ("dt = -0.5", (p, 0.5, 0.1, -0.5, a, g), ""),
+        ("five alphas", (p, 0.5, 0.1, 1.0, a[:5], g), ""),
+        ("a negative alpha", (p, 0.5, 0.1, 1.0, (0.1, -0.02, 0.05, 0.1, 0.01, 0.03), g), ""),
+    ]
+    assert_refuses(student.sample_motion_velocity, "sample_motion_velocity", cases)
 
 
 # ----------------------------------------------------------------------- sample_motion_odometry
@@ -410,6 +462,29 @@ def _odometry_step(rng: np.random.Generator, backward: bool = False):
 
 def _smo(fn: Any, pose: np.ndarray, n: int, prev, now, alphas, seed: int):
     return fn(np.tile(pose, (n, 1)), prev, now, alphas, np.random.default_rng(seed))
+
+
+def _smo_samples(
+    student: Any,
+    ref: Any,
+    step: tuple[np.ndarray, np.ndarray, tuple[float, ...]],
+    pose: np.ndarray,
+    n: int,
+    seeds: tuple[int, int],
+    centre_rng: np.random.Generator,
+    case: str,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` samples of the student's (seed 0) and the reference's (seed 1) from ``pose``.
+
+    Also the noiseless pose, drawn with ``centre_rng`` (alphas 0 make it exact, but the draws
+    advance it).
+    """
+    prev, now, alphas = step
+    fn = student.sample_motion_odometry
+    got = _array(_smo(fn, pose, n, prev, now, alphas, seeds[0]), case, (n, 3))
+    want = _smo(ref.sample_motion_odometry, pose, n, prev, now, alphas, seeds[1])
+    centre = ref.sample_motion_odometry(pose, prev, now, (0.0,) * 4, centre_rng)
+    return got, want, centre
 
 
 def _smo_noiseless(student: Any, ref: Any, rng: np.random.Generator, prev, now, label: str):
@@ -430,11 +505,12 @@ def _smo_noiseless(student: Any, ref: Any, rng: np.random.Generator, prev, now, 
 
 
 @SMO
-@pytest.mark.points(1)
+@pytest.mark.points(0.5)
+@MISTAKE("the odometry step applied in the odometry frame, not in each particle's own frame")
+@HINT("Decompose the step into rot1, trans, rot2, then apply them from each particle's heading.")
 def test_odometry_noiseless(student: Any, ref: Any) -> None:
-    """All alphas zero: each particle moves by the odometry step in its own frame (forward
-    steps, turns, pure rotations; odometry headings not wrapped); shapes; no mutation.
-    """
+    """With every alpha zero each particle moves by the odometry step in its own frame."""
+    # forward steps, turns, pure rotations; odometry headings not wrapped; shapes; no mutation
     rng = np.random.default_rng(544_331)
     for _ in range(15):
         prev, now = _odometry_step(rng)
@@ -457,10 +533,11 @@ def test_odometry_noiseless(student: Any, ref: Any) -> None:
 
 @SMO
 @pytest.mark.points(1)
+@MISTAKE("backward motion as a half turn (table 5.6 as printed), or driven forwards (abs)")
+@HINT("When the step points behind the heading, trans is negative and rot1, rot2 stay small.")
 def test_odometry_backward(student: Any, ref: Any) -> None:
-    """Reversing: exact without noise, and with AMCL's default alphas (0.2 each) the same
-    distribution as the model's, whose rotations stay small (no half turn).
-    """
+    """Reversing moves the particles backwards, with the model's noise and no half turn."""
+    # exact without noise; with AMCL's default alphas (0.2 each) the model's distribution
     rng = np.random.default_rng(544_332)
     for _ in range(10):
         prev, now = _odometry_step(rng, backward=True)
@@ -470,13 +547,8 @@ def test_odometry_backward(student: Any, ref: Any) -> None:
     for k in range(3):
         prev, now = _odometry_step(rng, backward=True)
         case = f"sample_motion_odometry(a backward step, alphas={alphas})"
-        got = _array(
-            _smo(student.sample_motion_odometry, pose, N, prev, now, alphas, 500 + k),
-            case,
-            (N, 3),
-        )
-        want = _smo(ref.sample_motion_odometry, pose, N, prev, now, alphas, 510 + k)
-        centre = ref.sample_motion_odometry(pose, prev, now, (0.0,) * 4, rng)
+        step = (prev, now, alphas)
+        got, want, centre = _smo_samples(student, ref, step, pose, N, (500 + k, 510 + k), rng, case)
         _assert_moments(got, want, centre, case)
 
 
@@ -485,32 +557,27 @@ SMO_ALPHAS = (0.05, 0.1, 0.2, 0.02)
 
 @SMO
 @pytest.mark.points(1)
+@MISTAKE("variance used as standard deviation")
+@HINT("Table 5.6 gives variances: the noise's standard deviation is their square root.")
 def test_odometry_moments(student: Any, ref: Any) -> None:
-    """Mean and covariance of 20000 samples equal the model's: forward steps with turns left and
-    right, and a pure rotation.
-    """
+    """The samples' mean and covariance are the model's, for turns either way and on the spot."""
     rng = np.random.default_rng(544_333)
     pose = np.array([-3.0, 2.0, 2.9])
     steps = [_odometry_step(rng) for _ in range(4)]
     steps.append((np.zeros(3), np.array([0.0, 0.0, -0.9])))  # on the spot, clockwise
     for k, (prev, now) in enumerate(steps):
         case = f"sample_motion_odometry(step {k + 1} of 5, alphas={SMO_ALPHAS})"
-        got = _array(
-            _smo(student.sample_motion_odometry, pose, N, prev, now, SMO_ALPHAS, 600 + k),
-            case,
-            (N, 3),
-        )
-        want = _smo(ref.sample_motion_odometry, pose, N, prev, now, SMO_ALPHAS, 610 + k)
-        centre = ref.sample_motion_odometry(pose, prev, now, (0.0,) * 4, rng)
+        step = (prev, now, SMO_ALPHAS)
+        got, want, centre = _smo_samples(student, ref, step, pose, N, (600 + k, 610 + k), rng, case)
         _assert_moments(got, want, centre, case)
 
 
 @SMO
 @pytest.mark.points(1)
+@MISTAKE("alphas in the wrong places (alpha2 and alpha3 swapped)")
+@HINT("alpha1: rotation noise from rotation, alpha2: from translation; alpha3, alpha4: trans.")
 def test_odometry_each_alpha(student: Any, ref: Any) -> None:
-    """One alpha at a time, on a left and a right turning step: the marginals' distributions
-    equal the model's (KS tests).
-    """
+    """Each alpha alone adds the model's noise, in the right place, turning left and right."""
     pose = np.array([1.0, 1.0, -1.0])
     n = 5000
     # rot1, trans, rot2 = (0.4, 0.5, -0.3) to the left, mirrored to the right
@@ -523,24 +590,21 @@ def test_odometry_each_alpha(student: Any, ref: Any) -> None:
         alphas = tuple(0.05 if j == i else 0.0 for j in range(4))
         for k, (prev, now) in enumerate(steps):
             side = "left" if k == 0 else "right"
-            case = f"sample_motion_odometry(a {side} turn, alpha{i + 1} = 0.05)"
             seed = 700 + 10 * i + k
-            got = _array(
-                _smo(student.sample_motion_odometry, pose, n, prev, now, alphas, seed),
-                case,
-                (n, 3),
-            )
-            want = _smo(ref.sample_motion_odometry, pose, n, prev, now, alphas, seed + 5)
-            centre = ref.sample_motion_odometry(
-                pose, prev, now, (0.0,) * 4, np.random.default_rng(0)
+            case = f"sample_motion_odometry(a {side} turn, alpha{i + 1} = 0.05)"
+            step = (prev, now, alphas)
+            got, want, centre = _smo_samples(
+                student, ref, step, pose, n, (seed, seed + 5), np.random.default_rng(0), case
             )
             _assert_marginals(got, want, centre, case)
 
 
 @SMO
 @pytest.mark.points(1)
+@MISTAKE("noise not drawn from rng (np.random, or a new generator every call)")
+@HINT("Draw every random number from the rng argument, never from np.random or a new generator.")
 def test_odometry_rng(student: Any) -> None:
-    """The noise comes from ``rng`` alone: reproducible, fresh on every call, per particle."""
+    """The noise comes from rng alone: reproducible, fresh on every call, one per particle."""
     prev, now = np.array([0.0, 0.0, 0.3]), np.array([0.4, 0.2, 0.8])
     _assert_rng(
         lambda n, rng: student.sample_motion_odometry.call(
@@ -548,3 +612,23 @@ def test_odometry_rng(student: Any) -> None:
         ),
         "sample_motion_odometry",
     )
+
+
+@SMO
+@pytest.mark.points(0.5)
+@MISTAKE("bad input not refused with a ValueError")
+@HINT("Check poses, odom_prev, odom_now and the four alphas; raise ValueError naming the bad one.")
+def test_odometry_bad_input(student: Any) -> None:
+    """An empty set, a bad pose or alphas that are not four numbers >= 0 raise, naming it."""
+    p, a, g = np.zeros((4, 3)), (0.1,) * 4, np.random.default_rng(0)
+    prev, now = np.array([0.0, 0.0, 0.3]), np.array([0.4, 0.2, 0.8])
+    cases: list[Refusal] = [
+        ("no particles (shape (0, 3))", (np.zeros((0, 3)), prev, now, a, g), "poses"),
+        ("poses of shape (4, 2)", (np.zeros((4, 2)), prev, now, a, g), "poses"),
+        ("a particle with nan", (np.array([[0.0, 0.0, math.nan]]), prev, now, a, g), "poses"),
+        ("odom_prev with nan", (p, np.array([0.0, math.nan, 0.3]), now, a, g), "odom_prev"),
+        ("odom_now of shape (2,)", (p, prev, now[:2].copy(), a, g), "odom_now"),
+        ("three alphas", (p, prev, now, (0.1,) * 3, g), "alphas"),
+        ("a negative alpha", (p, prev, now, (0.1, -0.1, 0.1, 0.1), g), "alphas"),
+    ]
+    assert_refuses(student.sample_motion_odometry, "sample_motion_odometry", cases)

@@ -1,5 +1,9 @@
 """The hidden tests of notebook 03 (motion models), graded end to end on minimal notebooks.
 
+The bad-input tests (issue 14) ask for the ValueErrors the stubs' docstrings promise: the
+templates below check their input as a careful student does; the two standalone wrong answers
+(an Euler step, in place) do not, and lose their bad_input test too.
+
 The reference scores full marks, stubs score 0, other correct implementations (written here the
 way a student would, with ``v / omega`` and explicit branches) score full marks, and each wrong
 answer a student would plausibly write, the seed lab's bugs among them, loses exactly the tests
@@ -31,12 +35,14 @@ VM_TESTS = {
     "test_velocity_motion_straight",
     "test_velocity_motion_wrapped",
     "test_velocity_motion_backward_and_one_pose",
+    "test_velocity_motion_bad_input",
 }
 SMV_TESTS = {
     "test_velocity_sampler_noiseless",
     "test_velocity_sampler_moments",
     "test_velocity_sampler_each_alpha",
     "test_velocity_sampler_rng",
+    "test_velocity_sampler_bad_input",
 }
 SMO_TESTS = {
     "test_odometry_noiseless",
@@ -44,7 +50,12 @@ SMO_TESTS = {
     "test_odometry_moments",
     "test_odometry_each_alpha",
     "test_odometry_rng",
+    "test_odometry_bad_input",
 }
+VM_MODEL = VM_TESTS - {"test_velocity_motion_bad_input"}
+SMV_MODEL = SMV_TESTS - {"test_velocity_sampler_bad_input"}
+SMO_MODEL = SMO_TESTS - {"test_odometry_bad_input"}
+"""The tests of what a function computes (the templates below check their input)."""
 TESTS = {"velocity_motion": VM_TESTS, "sample_motion_velocity": SMV_TESTS}
 TESTS["sample_motion_odometry"] = SMO_TESTS
 
@@ -70,8 +81,9 @@ def minimal_notebook(**sources: str) -> nbformat.NotebookNode:
 
 
 def grade(nb: nbformat.NotebookNode, folder: Path, isolation: str = "inprocess") -> GradeResult:
-    """Grade ``nb``; in-process by default (the matrix tests what the hidden tests tell apart,
-    the jail is tested in test_jail.py), jailed where a test says so.
+    """Grade ``nb``: in-process by default, jailed where a test says so.
+
+    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
     """
     path = folder / "submission.ipynb"  # a name that says nothing: the metadata must identify it
     nbformat.write(nb, path)
@@ -88,6 +100,10 @@ WRAP = "(a + np.pi) % (2 * np.pi) - np.pi"
 _VM = """
 def velocity_motion(poses, v, omega, dt):
     p = np.array(poses, dtype=float)
+    if p.shape[-1:] != (3,) or p.ndim > 2 or not np.all(np.isfinite(p)):
+        raise ValueError(f"poses must be finite, of shape (3,) or (N, 3), found {{p.shape}}")
+    if not (np.isfinite(v) and np.isfinite(omega) and dt >= 0):
+        raise ValueError(f"v and omega must be finite and dt >= 0, found {{v}}, {{omega}}, {{dt}}")
     x, y, th = p[{col}0], p[{col}1], p[{col}2]
     v = {speed}
     if {straight}:
@@ -148,6 +164,10 @@ def sample_motion_velocity(poses, v, omega, dt, alphas, rng):
     p = np.array(poses, dtype=float)
     rows = p.reshape(-1, 3)
     n = len(rows)
+    if n == 0 or not np.all(np.isfinite(p)) or not (np.isfinite(v) and np.isfinite(omega)):
+        raise ValueError("poses must be a non-empty finite particle set, v and omega finite")
+    if dt < 0 or len(alphas) != 6 or min(alphas) < 0:
+        raise ValueError(f"dt must be >= 0 and alphas six numbers >= 0, found {{dt}}, {{alphas}}")
     a1, a2, a3, a4, a5, a6 = alphas
     {gen}
     v_hat = {speed} + {normal}(0.0, {sd_v}, {size})
@@ -191,6 +211,13 @@ def wrap(a):
 
 def sample_motion_odometry(poses, odom_prev, odom_now, alphas, rng):
     p = {copy}(poses, dtype=float)
+    if p.shape[-1:] != (3,) or p.size == 0 or not np.all(np.isfinite(p)):
+        raise ValueError(f"poses must be a non-empty finite (N, 3) set, found {{p.shape}}")
+    for name, o in (("odom_prev", odom_prev), ("odom_now", odom_now)):
+        if np.shape(o) != (3,) or not np.all(np.isfinite(o)):
+            raise ValueError(f"{{name}} must be a finite pose (x, y, theta), found {{o}}")
+    if len(alphas) != 4 or min(alphas) < 0:
+        raise ValueError(f"alphas must be four numbers >= 0, found {{alphas}}")
     rows = p.reshape(-1, 3)
     n = len(rows)
     a1, a2, a3, a4 = alphas
@@ -269,7 +296,7 @@ WRONG = {
     "vm_wrapped_in_degrees": ("velocity_motion", vm(wrap="(a + 180) % 360 - 180"),
                               {"test_velocity_motion_wrapped"}),
     "vm_seed_frame_mixup": ("velocity_motion", vm(c="sin", s="cos"),
-                            VM_TESTS - {"test_velocity_motion_wrapped"}),
+                            VM_MODEL - {"test_velocity_motion_wrapped"}),
     "vm_arc_sin_cos_swap": ("velocity_motion", vm(arc_c="sin", arc_s="cos"),
                             {"test_velocity_motion_arcs",
                              "test_velocity_motion_backward_and_one_pose"}),
@@ -277,10 +304,12 @@ WRONG = {
                           {"test_velocity_motion_straight",
                            "test_velocity_motion_backward_and_one_pose"}),
     "vm_euler_step": ("velocity_motion", VM_EULER,
-                      {"test_velocity_motion_arcs", "test_velocity_motion_backward_and_one_pose"}),
+                      {"test_velocity_motion_arcs", "test_velocity_motion_backward_and_one_pose",
+                       "test_velocity_motion_bad_input"}),
     "vm_many_poses_only": ("velocity_motion", vm(col=":, "),
                            {"test_velocity_motion_backward_and_one_pose"}),
-    "vm_in_place": ("velocity_motion", VM_IN_PLACE, {"test_velocity_motion_backward_and_one_pose"}),
+    "vm_in_place": ("velocity_motion", VM_IN_PLACE, {"test_velocity_motion_backward_and_one_pose",
+                                                      "test_velocity_motion_bad_input"}),
     # sample_motion_velocity
     "smv_std_not_variance": ("sample_motion_velocity",
                              smv(sd_v="a1 * v**2 + a2 * omega**2", sd_w="a3 * v**2 + a4 * omega**2",
@@ -290,7 +319,7 @@ WRONG = {
                             smv(sd_v="a1 * v + a2 * omega", sd_w="a3 * v + a4 * omega",
                                 sd_g="a5 * v + a6 * omega"),
                             # rng.normal(0, -0.0) raises: it fails even without noise, backwards
-                            SMV_TESTS - {"test_velocity_sampler_rng"}),
+                            SMV_MODEL - {"test_velocity_sampler_rng"}),
     "smv_alphas_column_wise": ("sample_motion_velocity",
                                smv(sd_v="np.sqrt(a1 * v**2 + a3 * omega**2)",
                                    sd_w="np.sqrt(a2 * v**2 + a4 * omega**2)"),
@@ -314,17 +343,17 @@ WRONG = {
                              {"test_velocity_sampler_rng"}),
     "smv_ignores_rng": ("sample_motion_velocity", smv(gen="rng = np.random.default_rng()"),
                         {"test_velocity_sampler_rng"}),
-    "smv_one_noise_for_all": ("sample_motion_velocity", smv(size="None"), SMV_TESTS - {
+    "smv_one_noise_for_all": ("sample_motion_velocity", smv(size="None"), SMV_MODEL - {
                               "test_velocity_sampler_noiseless"}),
     # sample_motion_odometry
     "smo_book_as_printed": ("sample_motion_odometry", smo(decompose=BOOK_DECOMPOSE),
                             {"test_odometry_backward"}),
     "smo_seed_model": ("sample_motion_odometry", smo(decompose=SEED_DECOMPOSE),
-                       SMO_TESTS - {"test_odometry_rng"}),
+                       SMO_MODEL - {"test_odometry_rng"}),
     "smo_seed_frame_mixup": ("sample_motion_odometry",
                              smo(result="out = np.column_stack([rows[:, 0] + tr * np.sin(h), "
                                  "rows[:, 1] + tr * np.cos(h), wrap(h + r2)])"),
-                             SMO_TESTS - {"test_odometry_rng"}),
+                             SMO_MODEL - {"test_odometry_rng"}),
     "smo_not_wrapped": ("sample_motion_odometry", smo(result=SMO_RESULT.format(wrap="h + r2")),
                         {"test_odometry_noiseless", "test_odometry_backward"}),
     "smo_std_not_variance": ("sample_motion_odometry",
@@ -353,6 +382,10 @@ WRONG = {
                         {"test_odometry_rng"}),
     "smo_in_place": ("sample_motion_odometry", smo(copy="np.asarray", result=SMO_IN_PLACE_RESULT),
                      {"test_odometry_noiseless", "test_odometry_backward"}),
+    "smo_mean_off": ("sample_motion_odometry",  # noise with a mean: a biased offset
+                     smo(normal="(lambda mu, sd, n: rng.random(n) * sd)"),
+                     {"test_odometry_backward", "test_odometry_moments",
+                      "test_odometry_each_alpha"}),
 }  # fmt: skip
 
 CORRECT = {
