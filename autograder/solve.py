@@ -139,10 +139,19 @@ def solve_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     module = solutions_module(identify_notebook(solved))
     for name, cell in cells.items():
         cell.source = solution_source(module, name)
+    checked = set(cells) | carried_over(solved)  # a pasted function is checked where it lands
     for cell in solved.cells:
         fill_carry_over(cell)
-        expect_all_checks_pass(cell, set(cells))
+        expect_all_checks_pass(cell, checked)
     return solved
+
+
+def carried_over(nb: nbformat.NotebookNode) -> set[str]:
+    """The earlier notebooks' functions that ``nb``'s carry-over cells ask students to paste."""
+    names: set[str] = set()
+    for cell in nb.cells:
+        names.update(cell.get("metadata", {}).get(METADATA_KEY, {}).get("carry_over") or ())
+    return names
 
 
 def fill_carry_over(cell: nbformat.NotebookNode) -> None:
