@@ -59,7 +59,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from labkit.filtering import FilterParams
-from solutions.motion_models import _common_turns, _float_array, _sample_odometry
+from solutions.motion_models import _common_turns, _float_array, _odom_pose, _sample_odometry
 
 __all__ = [
     "RESET_CHI2",  # noqa: F822 (solutions.filter_run, re-exported by __getattr__)
@@ -123,15 +123,6 @@ def _particles(particles: ArrayLike, fn: str) -> FloatArray:
         raise ValueError(f"{fn}: particles is an empty particle set (shape {p.shape}); need N >= 1")
     if not np.isfinite(p).all():
         raise ValueError(f"{fn}: particles must be finite, found non-finite values")
-    return p
-
-
-def _pose3(pose: ArrayLike, fn: str, name: str) -> FloatArray:
-    p = _float_array(pose, fn, name, "a pose (x, y, theta)")
-    if p.shape != (3,):
-        raise ValueError(f"{fn}: {name} must be one pose of shape (3,), found shape {p.shape}")
-    if not np.isfinite(p).all():
-        raise ValueError(f"{fn}: {name} must be finite, found {p.tolist()}")
     return p
 
 
@@ -310,7 +301,7 @@ def ips_likelihood(
     """
     fn = "ips_likelihood"
     p = _particles(particles, fn)
-    z = _pose3(ips_pose, fn, "ips_pose")
+    z = _odom_pose(ips_pose, fn, "ips_pose")
     sxy = _positive(sigma_xy, fn, "sigma_xy", "metres")
     syaw = _positive(sigma_yaw, fn, "sigma_yaw", "radians")
     return _log_likelihood(p, z, sxy, syaw)
@@ -402,16 +393,16 @@ def normalize_log_weights(log_weights: ArrayLike) -> FloatArray:
 
 
 def effective_sample_size(weights: ArrayLike) -> float:
-    """Kish's effective sample size of normalised weights, ``1 / sum(w_i^2)``.
+    """Kish's effective sample size of weights, normalised first: ``1 / sum(w_i^2)``.
 
-    ``N`` for equal weights, 1 when one particle holds all the weight. Computed as
-    ``(sum w)^2 / sum(w^2)``, which is the same for normalised weights and stays right for
-    weights that do not quite sum to 1.
+    ``N`` for equal weights, 1 when one particle holds all the weight. The weights need not sum
+    to 1: with ``w_i / sum_j w_j`` in the formula, the result is ``(sum w)^2 / sum(w^2)`` of the
+    weights given.
 
     Parameters
     ----------
     weights : array_like of float, shape (N,)
-        Non-negative weights with a positive sum.
+        Non-negative weights with a positive sum, normalised or not.
 
     Returns
     -------
@@ -478,8 +469,8 @@ def resampling_wheel(weights: ArrayLike, rng: np.random.Generator) -> IntArray:
     Returns
     -------
     ndarray of int64, shape (N,)
-        Indices into the particle set, in the order the wheel meets them (ascending from the
-        start, cyclically).
+        Indices into the particle set, in the order the wheel meets them: entry ``k - 1`` is
+        the particle under the ``k``-th pointer (ascending from the start, cyclically).
 
     Raises
     ------
@@ -707,9 +698,9 @@ def _step(
             f"{fn}: params must be a labkit.filtering.FilterParams, found {type(params).__name__}"
         )
     p, w = _particles_and_weights(particles, weights, fn)
-    prev = _pose3(odom_prev, fn, "odom_prev")
-    now = _pose3(odom_now, fn, "odom_now")
-    z = None if ips_pose is None else _pose3(ips_pose, fn, "ips_pose")
+    prev = _odom_pose(odom_prev, fn, "odom_prev")
+    now = _odom_pose(odom_now, fn, "odom_now")
+    z = None if ips_pose is None else _odom_pose(ips_pose, fn, "ips_pose")
     gen = _rng(rng, fn)
 
     # sample_motion_odometry without validating again what was validated above

@@ -22,9 +22,25 @@ import pytest
 from autograder.jail.limits import Kind
 from autograder.plugin import NotImplementedByStudent, StudentError
 
-__all__ = ["TWO_PI", "Refusal", "as_array", "as_scalar", "assert_refuses", "show", "wrap"]
+__all__ = [
+    "HINT",
+    "MISTAKE",
+    "TWO_PI",
+    "Refusal",
+    "as_array",
+    "as_scalar",
+    "assert_refuses",
+    "show",
+    "wrap",
+]
 
 TWO_PI = 2.0 * math.pi
+
+MISTAKE = pytest.mark.misconception
+"""``@MISTAKE("round() instead of floor()")``: the typical mistake a test catches, in an
+instructor's words (counted in the class summary)."""
+HINT = pytest.mark.hint
+"""``@HINT("...")``: a hint shown to a student whose submission fails the test; no hidden values."""
 
 
 def wrap(angle: Any) -> np.ndarray:

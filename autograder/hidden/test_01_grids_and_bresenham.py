@@ -63,14 +63,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from autograder.hidden._common import Refusal, as_array, assert_refuses, show
+from autograder.hidden._common import HINT, MISTAKE, Refusal, as_array, assert_refuses, show
 
 W2C = pytest.mark.exercise("world_to_cell")
 C2W = pytest.mark.exercise("cell_to_world")
 BRES = pytest.mark.exercise("bresenham")
 TRAV = pytest.mark.exercise("grid_traversal")
-MISTAKE = pytest.mark.misconception
-HINT = pytest.mark.hint
 
 
 # ----------------------------------------------------------------------------- helpers

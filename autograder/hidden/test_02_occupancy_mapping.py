@@ -82,7 +82,7 @@ import numpy as np
 import pytest
 
 import solutions.grids_and_bresenham as notebook01
-from autograder.hidden._common import Refusal, as_array, assert_refuses, show, wrap
+from autograder.hidden._common import HINT, MISTAKE, Refusal, as_array, assert_refuses, show, wrap
 from autograder.plugin import NotImplementedByStudent, StudentError
 from labkit.grid import GridSpec
 from labkit.mapping import MappingParams
@@ -94,8 +94,6 @@ L2P = pytest.mark.exercise("logodds_to_prob")
 ISM = pytest.mark.exercise("inverse_sensor_model")
 SCAN = pytest.mark.exercise("integrate_scan")
 BUILD = pytest.mark.exercise("build_map")
-MISTAKE = pytest.mark.misconception
-HINT = pytest.mark.hint
 
 UNCLAMPED = 4.5
 """Outside the clamp test, every cell of every expected map stays within +-UNCLAMPED."""

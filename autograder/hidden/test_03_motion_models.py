@@ -53,13 +53,11 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from autograder.hidden._common import TWO_PI, Refusal, as_array, assert_refuses, wrap
+from autograder.hidden._common import HINT, MISTAKE, TWO_PI, Refusal, as_array, assert_refuses, wrap
 
 VM = pytest.mark.exercise("velocity_motion")
 SMV = pytest.mark.exercise("sample_motion_velocity")
 SMO = pytest.mark.exercise("sample_motion_odometry")
-MISTAKE = pytest.mark.misconception
-HINT = pytest.mark.hint
 ATOL = 1e-9
 """Deterministic comparisons: absolute and relative tolerance, metres and radians."""
 N = 20_000

@@ -1,5 +1,10 @@
 """The hidden tests of notebook 04 (the particle filter), graded end to end.
 
+Issue 14 added the wheel's random start (Thrun's loop always started at particle 0, and the
+contract's walk from position 0, kept full marks before) and the bad-input tests: the templates
+below check their input as a careful student does, the standalone wrong answers do not and lose
+their exercise's bad-input test too.
+
 The reference scores full marks, stubs score 0, and each wrong answer, written as a student
 would write it, loses exactly the tests of what it gets wrong (the matrix ``WRONG``); correct
 alternatives (Thrun's resampling wheel as a loop, ``rng.choice``, an inline filter step, a loop
@@ -28,29 +33,60 @@ from labkit.exercises import METADATA_KEY, exercises_in
 NOTEBOOK = "04_particle_filter"
 EXERCISES = {e.name: e for e in exercises_in(NOTEBOOK)}
 TESTS = {
-    "init_particles": {"test_init_box_and_shape", "test_init_uniform_and_rng"},
+    "init_particles": {
+        "test_init_box_and_shape",
+        "test_init_uniform_and_rng",
+        "test_init_bad_input",
+    },
     "ips_likelihood": {
         "test_ips_gaussian_differences",
         "test_ips_wrapped_yaw",
         "test_ips_perfect_particle_and_ref",
+        "test_ips_bad_input",
     },
-    "normalize_log_weights": {"test_normalize_values", "test_normalize_extreme"},
-    "effective_sample_size": {"test_ess"},
+    "normalize_log_weights": {
+        "test_normalize_values",
+        "test_normalize_extreme",
+        "test_normalize_bad_input",
+    },
+    "effective_sample_size": {"test_ess", "test_ess_bad_input"},
     "resampling_wheel": {
         "test_wheel_indices",
         "test_wheel_multinomial_counts",
         "test_wheel_count_variance",
+        "test_wheel_random_start",
+        "test_wheel_bad_input",
     },
-    "low_variance_resample": {"test_lv_indices", "test_lv_count_bounds", "test_lv_unbiased"},
-    "estimate_pose": {"test_pose_xy_weighted", "test_pose_circular_yaw"},
+    "low_variance_resample": {
+        "test_lv_indices",
+        "test_lv_count_bounds",
+        "test_lv_unbiased",
+        "test_lv_bad_input",
+    },
+    "estimate_pose": {"test_pose_xy_weighted", "test_pose_circular_yaw", "test_pose_bad_input"},
     "particle_filter_step": {
         "test_step_predict",
         "test_step_resample_policy",
         "test_step_posterior",
+        "test_step_bad_input",
     },
 }
-POINTS = {"test_step_posterior": 2}
-"""Tests worth more than 1 point."""
+BAD_INPUT = {ex: next(t for t in tests if t.endswith("_bad_input")) for ex, tests in TESTS.items()}
+"""Each exercise's bad-input test (issue 14: the ValueErrors its docstring promises)."""
+POINTS = {
+    "test_step_posterior": 1.5,
+    "test_init_box_and_shape": 0.5,
+    "test_ips_perfect_particle_and_ref": 0.5,
+    "test_normalize_values": 0.5,
+    "test_ess": 0.5,
+    "test_wheel_indices": 0.5,
+    "test_wheel_count_variance": 0.5,
+    "test_wheel_random_start": 0.5,
+    "test_lv_indices": 0.5,
+    "test_pose_xy_weighted": 0.5,
+    **dict.fromkeys(BAD_INPUT.values(), 0.5),
+}
+"""Tests worth another number of points than 1."""
 
 
 # ----------------------------------------------------------------------------- notebooks
@@ -64,10 +100,11 @@ def code_cell(source: str, exercise: str | None = None, carry_over: list[str] | 
 
 
 def reference_source(name: str) -> str:
-    """The reference's cell for ``name`` (solution_source leaves out imports from
-    ``solutions``: ``sample_motion_odometry`` comes from the carry-over cell), with postponed
-    annotations as in the module (its helpers may be annotated with classes defined further
-    down).
+    """The reference's cell for ``name``, with postponed annotations as in the module.
+
+    solution_source leaves out imports from ``solutions``: ``sample_motion_odometry`` (and the
+    helpers it shares with notebook 04) come from the carry-over cell; the module's helpers may
+    be annotated with classes defined further down.
     """
     return "from __future__ import annotations\n" + solution_source(ref, name)
 
@@ -87,8 +124,9 @@ def notebook(cells: dict[str, str]) -> nbformat.NotebookNode:
 
 
 def grade(cells: dict[str, str], tmp_path: Path, isolation: str = "inprocess") -> GradeResult:
-    """Grade the cells; in-process by default (the matrix tests what the hidden tests tell
-    apart, the jail is tested in test_jail.py), jailed where a test says so.
+    """Grade the cells: in-process by default, jailed where a test says so.
+
+    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
     """
     path = tmp_path / f"{NOTEBOOK}.ipynb"
     nbformat.write(notebook(cells), path)
@@ -130,7 +168,13 @@ def test_hidden_points_equal_the_catalogue() -> None:
 # ----------------------------------------------------------------------------- wrong answers
 INIT_TEMPLATE = """
 def init_particles(n, bounds, rng):
+    if not isinstance(n, int) or n < 1:
+        raise ValueError(f"n must be an integer >= 1, found {{n!r}}")
+    if len(bounds) != 4 or not np.all(np.isfinite(bounds)):
+        raise ValueError(f"bounds must be 4 finite numbers, found {{bounds!r}}")
     xmin, ymin, xmax, ymax = bounds
+    if not (xmin < xmax and ymin < ymax):
+        raise ValueError(f"bounds must have xmin < xmax and ymin < ymax, found {{bounds!r}}")
     x = {x}
     y = {y}
     yaw = {yaw}
@@ -139,6 +183,12 @@ def init_particles(n, bounds, rng):
 IPS_TEMPLATE = """
 def ips_likelihood(particles, ips_pose, sigma_xy, sigma_yaw):
     p = np.asarray(particles, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.all(np.isfinite(p)):
+        raise ValueError(f"particles must be a finite (N, 3) array, found shape {{p.shape}}")
+    if np.shape(ips_pose) != (3,) or not np.all(np.isfinite(ips_pose)):
+        raise ValueError(f"ips_pose must be 3 finite numbers, found {{ips_pose}}")
+    if not (sigma_xy > 0 and sigma_yaw > 0):
+        raise ValueError(f"sigma_xy and sigma_yaw must be > 0, found {{sigma_xy}}, {{sigma_yaw}}")
     dx = p[:, 0] - ips_pose[0]
     dy = p[:, 1] - ips_pose[1]
     a = p[:, 2] - ips_pose[2]
@@ -149,9 +199,15 @@ WRAPPED = "(a + np.pi) % (2 * np.pi) - np.pi"
 SEED_ANGDIFF = "np.where(np.abs(a) >= np.pi, np.abs(a) - np.pi, np.abs(a))"
 GAUSS = "-(dx**2 + dy**2) / (2 * sigma_xy**2) - dyaw**2 / (2 * sigma_yaw**2)"
 
+WEIGHTS_CHECK = """
+    if w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w)) or w.min() < 0 or w.sum() <= 0:
+        raise ValueError(f"weights must be >= 0 with a positive sum, found {{weights}}")
+""".strip("\n")
+"""The check a careful student writes (in a template: braces doubled)."""
 THRUN_WHEEL = """
 def resampling_wheel(weights, rng):
     w = np.asarray(weights, dtype=float)
+WEIGHTS_CHECK
     w = w / w.sum()
     n = len(w)
     index = int(rng.integers({start}))
@@ -159,7 +215,7 @@ def resampling_wheel(weights, rng):
     top = w.max()
     out = []
     for _ in range(n):
-        beta += rng.uniform(0, 2 * top)
+        beta += {stride}
         while beta > w[index]:
             beta -= w[index]
             index = (index + 1) % {modulo}
@@ -169,15 +225,23 @@ def resampling_wheel(weights, rng):
 SYSTEMATIC = """
 def {name}(weights, rng):
     w = np.asarray(weights, dtype=float)
+WEIGHTS_CHECK
     n = len(w)
     c = np.cumsum(w){normalise}
     u = {pointers}
     return np.minimum(np.searchsorted(c, u, side="right"), n - 1)
 """
+POSE_CHECK = """
+    if p.ndim != 2 or p.shape[1:] != (3,) or len(p) == 0 or not np.all(np.isfinite(p)):
+        raise ValueError(f"particles must be a finite (N, 3) array, found shape {{p.shape}}")
+    if w.shape != (len(p),) or not np.all(np.isfinite(w)) or w.min() < 0 or w.sum() <= 0:
+        raise ValueError(f"weights must be one per particle, >= 0, found shape {{w.shape}}")
+""".strip("\n")
 POSE_TEMPLATE = """
 def estimate_pose(particles, weights):
     p = np.asarray(particles, dtype=float)
     w = np.asarray(weights, dtype=float)
+POSE_CHECK
     w = w / w.sum()
     x, y = {xy}
     yaw = {yaw}
@@ -185,6 +249,14 @@ def estimate_pose(particles, weights):
 """
 STEP_TEMPLATE = """
 def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, params, rng):
+    if not isinstance(params, FilterParams):
+        raise ValueError(f"params must be a FilterParams, found {{type(params).__name__}}")
+    p = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+POSE_CHECK
+    for name, o in (("odom_prev", odom_prev), ("odom_now", odom_now), ("ips_pose", ips_pose)):
+        if o is not None and (np.shape(o) != (3,) or not np.all(np.isfinite(o))):
+            raise ValueError(f"{{name}} must be a finite pose (x, y, theta), found {{o}}")
     {rng_line}
     moved = sample_motion_odometry(particles, odom_prev, odom_now, params.alphas, rng)
     w = np.asarray(weights, dtype=float)
@@ -212,6 +284,36 @@ def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, para
     return moved, w
 """
 RESAMPLE_WHEN = "1.0 / np.sum(w**2) < params.resample_threshold * n"
+THRUN_WHEEL = THRUN_WHEEL.replace("WEIGHTS_CHECK", WEIGHTS_CHECK)
+SYSTEMATIC = SYSTEMATIC.replace("WEIGHTS_CHECK", WEIGHTS_CHECK)
+POSE_TEMPLATE = POSE_TEMPLATE.replace("POSE_CHECK", POSE_CHECK)
+STEP_TEMPLATE = STEP_TEMPLATE.replace("POSE_CHECK", POSE_CHECK)
+
+
+def thrun(
+    start: str = "n",
+    modulo: str = "n",
+    take: str = "index",
+    stride: str = "rng.uniform(0, 2 * top)",
+) -> str:
+    """Thrun's loop wheel: a random starting particle, random steps ``U(0, 2 max w)``."""
+    return THRUN_WHEEL.format(start=start, modulo=modulo, take=take, stride=stride)
+
+
+EXPONENTIAL_WHEEL = (
+    """
+def resampling_wheel(weights, rng):
+    # the contract's walk: a random start u, then N + 1 exponential gaps once round the wheel
+    w = np.asarray(weights, dtype=float)
+WEIGHTS_CHECK
+    n = len(w)
+    c = np.cumsum(w){normalise}
+    u = {start}
+    e = rng.standard_exponential(n + 1)
+    pointers = (u + np.cumsum(e)[:n] / e.sum()) % 1.0
+    return np.minimum(np.searchsorted(c, pointers, side="right"), n - 1)
+"""
+).replace("WEIGHTS_CHECK", WEIGHTS_CHECK)
 
 
 def step_variant(
@@ -249,13 +351,31 @@ WRONG = {
             y="rng.uniform(ymin, ymax, n)",
             yaw="rng.uniform(-np.pi, np.pi, n)",
         ),
-        TESTS["init_particles"],
+        TESTS["init_particles"] - {BAD_INPUT["init_particles"]},
+    ),
+    "init_one_pose_for_all": (
+        "init_particles",
+        INIT_TEMPLATE.format(
+            x="np.full(n, rng.uniform(xmin, xmax))",
+            y="np.full(n, rng.uniform(ymin, ymax))",
+            yaw="np.full(n, rng.uniform(-np.pi, np.pi))",
+        ),
+        {"test_init_uniform_and_rng"},
+    ),
+    "init_x_and_y_one_draw": (
+        "init_particles",
+        INIT_TEMPLATE.format(
+            x="xmin + (xmax - xmin) * (u := rng.random(n))",
+            y="ymin + (ymax - ymin) * u",
+            yaw="rng.uniform(-np.pi, np.pi, n)",
+        ),
+        {"test_init_uniform_and_rng"},
     ),
     # ips_likelihood
     "ips_seed_weight": (
         "ips_likelihood",
         IPS_TEMPLATE.format(dyaw=SEED_ANGDIFF, result="1.0 / (np.sqrt(dx**2 + dy**2) + dyaw)"),
-        TESTS["ips_likelihood"],
+        TESTS["ips_likelihood"] - {BAD_INPUT["ips_likelihood"]},
     ),
     "ips_unwrapped": (
         "ips_likelihood",
@@ -270,7 +390,12 @@ WRONG = {
     "ips_linear_likelihood": (
         "ips_likelihood",
         IPS_TEMPLATE.format(dyaw=WRAPPED, result=f"np.exp({GAUSS})"),
-        TESTS["ips_likelihood"],
+        TESTS["ips_likelihood"] - {BAD_INPUT["ips_likelihood"]},
+    ),
+    "ips_log_of_density": (  # right near the reading, -inf where the density underflows
+        "ips_likelihood",
+        IPS_TEMPLATE.format(dyaw=WRAPPED, result=f"np.log(np.exp({GAUSS}))"),
+        {"test_ips_gaussian_differences", "test_ips_perfect_particle_and_ref"},
     ),
     # normalize_log_weights, effective_sample_size
     "normalize_linear_space": (
@@ -278,23 +403,23 @@ WRONG = {
         "def normalize_log_weights(log_weights):\n"
         "    w = np.exp(log_weights)\n"
         "    return w / w.sum()",
-        {"test_normalize_extreme"},
+        {"test_normalize_extreme", "test_normalize_bad_input"},
     ),
     "ess_not_normalised": (
         "effective_sample_size",
         "def effective_sample_size(weights):\n    return 1.0 / np.sum(np.asarray(weights) ** 2)",
-        {"test_ess"},
+        {"test_ess", "test_ess_bad_input"},
     ),
     # resampling_wheel
     "wheel_modulo_n_minus_1": (
         "resampling_wheel",
-        THRUN_WHEEL.format(start="n - 1", modulo="(n - 1)", take="index"),
-        {"test_wheel_indices", "test_wheel_multinomial_counts"},
+        thrun(start="n - 1", modulo="(n - 1)"),  # its start is never particle N - 1 either
+        {"test_wheel_indices", "test_wheel_multinomial_counts", "test_wheel_random_start"},
     ),
     "wheel_returns_weights": (
         "resampling_wheel",
-        THRUN_WHEEL.format(start="n", modulo="n", take="w[index]"),
-        TESTS["resampling_wheel"],
+        thrun(take="w[index]"),
+        TESTS["resampling_wheel"] - {BAD_INPUT["resampling_wheel"]},
     ),
     "wheel_systematic": (
         "resampling_wheel",
@@ -303,7 +428,27 @@ WRONG = {
             normalise=" / w.sum()",
             pointers="(rng.random() + np.arange(n)) / n",
         ),
-        {"test_wheel_count_variance"},
+        {"test_wheel_count_variance", "test_wheel_random_start"},  # starts in particle 0's 1 / N
+    ),
+    "wheel_fixed_start": (  # Thrun's loop, always from particle 0 (issue 14)
+        "resampling_wheel",
+        thrun(start="1"),
+        {"test_wheel_random_start"},
+    ),
+    "wheel_walk_from_position_0": (  # the contract's walk with its start u ignored
+        "resampling_wheel",
+        EXPONENTIAL_WHEEL.format(normalise=" / w.sum()", start="0.0 * rng.random()"),
+        {"test_wheel_random_start"},
+    ),
+    "wheel_not_normalised": (
+        "resampling_wheel",
+        EXPONENTIAL_WHEEL.format(normalise="", start="rng.random()"),
+        {"test_wheel_multinomial_counts"},
+    ),
+    "wheel_constant_stride": (  # steps of exactly max w: a biased stride
+        "resampling_wheel",
+        thrun(stride="top"),
+        {"test_wheel_multinomial_counts", "test_wheel_count_variance"},
     ),
     # low_variance_resample
     "lv_n_random_numbers": (
@@ -311,7 +456,7 @@ WRONG = {
         SYSTEMATIC.format(
             name="low_variance_resample", normalise=" / w.sum()", pointers="rng.random(n)"
         ),
-        {"test_lv_count_bounds"},
+        {"test_lv_count_bounds", "test_lv_indices"},  # unsorted pointers: unsorted indices
     ),
     "lv_not_normalised": (
         "low_variance_resample",
@@ -319,6 +464,24 @@ WRONG = {
             name="low_variance_resample", normalise="", pointers="(rng.random() + np.arange(n)) / n"
         ),
         {"test_lv_unbiased"},
+    ),
+    "lv_fixed_offset": (  # r = 1 / (2 N) every time: a biased offset
+        "low_variance_resample",
+        SYSTEMATIC.format(
+            name="low_variance_resample",
+            normalise=" / w.sum()",
+            pointers="(0.5 + np.arange(n)) / n",
+        ),
+        {"test_lv_unbiased"},
+    ),
+    "lv_not_ascending": (
+        "low_variance_resample",
+        SYSTEMATIC.format(
+            name="low_variance_resample",
+            normalise=" / w.sum()",
+            pointers="rng.permutation((rng.random() + np.arange(n)) / n)",
+        ),
+        {"test_lv_indices"},
     ),
     # estimate_pose
     "pose_arithmetic_yaw": (
@@ -329,6 +492,15 @@ WRONG = {
     "pose_no_yaw": (
         "estimate_pose",
         POSE_TEMPLATE.format(xy="w @ p[:, :2]", yaw="None", result="np.array([x, y])"),
+        {"test_pose_circular_yaw"},
+    ),
+    "pose_yaw_0_2pi": (
+        "estimate_pose",
+        POSE_TEMPLATE.format(
+            xy="w @ p[:, :2]",
+            yaw="np.arctan2(w @ np.sin(p[:, 2]), w @ np.cos(p[:, 2])) % (2 * np.pi)",
+            result="np.array([x, y, yaw])",
+        ),
         {"test_pose_circular_yaw"},
     ),
     "pose_unweighted_seed": (
@@ -367,19 +539,30 @@ WRONG = {
 CORRECT = {
     "wheel_thrun_loop": (
         "resampling_wheel",
-        THRUN_WHEEL.format(start="n", modulo="n", take="index"),
+        thrun(),
     ),
     "wheel_rng_choice": (
         "resampling_wheel",
         "def resampling_wheel(weights, rng):\n"
         "    w = np.asarray(weights, dtype=float)\n"
-        "    return rng.choice(len(w), size=len(w), p=w / w.sum())",
+        + WEIGHTS_CHECK.replace("{{", "{").replace("}}", "}")
+        + "\n    return rng.choice(len(w), size=len(w), p=w / w.sum())",
+    ),
+    "wheel_exponential_gaps": (
+        "resampling_wheel",
+        EXPONENTIAL_WHEEL.format(normalise=" / w.sum()", start="rng.random()"),
     ),
     "step_inline": ("particle_filter_step", step_variant()),
     "pose_loop": (
         "estimate_pose",
         """
         def estimate_pose(particles, weights):
+            if len(particles) == 0 or len(weights) != len(particles):
+                raise ValueError(f"need one weight per particle, found {len(weights)}")
+            if min(weights) < 0 or sum(weights) <= 0 or not np.all(np.isfinite(particles)):
+                raise ValueError("weights must be >= 0 with a positive sum, particles finite")
+            if any(len(row) != 3 for row in particles):
+                raise ValueError("particles must be poses (x, y, yaw)")
             sx = sy = ss = sc = total = 0.0
             for (x, y, yaw), w in zip(particles, weights):
                 sx += w * x
@@ -398,9 +581,10 @@ VARIANTS = {**WRONG, **{name: (ex, src, set()) for name, (ex, src) in CORRECT.it
 
 
 def _groups() -> list[dict[str, str]]:
-    """Variants batched into notebooks, at most one per exercise in each: the tests of an
-    exercise call only that exercise's function (the step variants are self-contained), so one
-    grading serves several variants.
+    """Variants batched into notebooks, at most one per exercise in each.
+
+    The tests of an exercise call only that exercise's function (the step variants are
+    self-contained), so one grading serves several variants.
     """
     groups: list[dict[str, str]] = []
     for exercise in EXERCISES:
