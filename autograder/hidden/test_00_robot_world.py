@@ -24,12 +24,14 @@ Failure messages show one offending case at most, never the inputs in bulk.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 import pytest
 
-TWO_PI = 2.0 * math.pi
+from autograder.hidden._common import HINT, MISTAKE, TWO_PI, as_array, as_scalar
+
 WRAP = pytest.mark.exercise("wrap_angle")
 SCAN = pytest.mark.exercise("scan_to_points")
 
@@ -45,24 +47,6 @@ GEOMETRIES = {
 
 
 # ----------------------------------------------------------------------------- helpers
-def _scalar(value: Any, call: str) -> float:
-    """``value`` as a float, or fail saying what came back instead."""
-    if np.ndim(value) != 0:
-        pytest.fail(f"{call} returned shape {np.shape(value)}, expected a single float")
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        pytest.fail(f"{call} returned a {type(value).__name__}, expected a float")
-
-
-def _array(value: Any, call: str) -> np.ndarray:
-    """``value`` as a float64 array, or fail saying what came back instead."""
-    try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        pytest.fail(f"{call} returned a {type(value).__name__}, expected an array of floats")
-
-
 def _random_pose(rng: np.random.Generator) -> np.ndarray:
     """A pose with a clearly non-zero heading, so that a forgotten theta always shows."""
     theta = rng.uniform(0.3, math.pi - 0.3) * rng.choice([-1.0, 1.0])
@@ -81,7 +65,7 @@ def _check_points(
     amin, inc, _, rmin, rmax = GEOMETRIES[geometry]
     want = ref.scan_to_points(ranges.copy(), pose.copy(), amin, inc, rmin, rmax)
     call = f"scan_to_points (a {geometry} scan of {ranges.size} readings)"
-    got = _array(student.scan_to_points(ranges, pose, amin, inc, rmin, rmax), call)
+    got = as_array(student.scan_to_points(ranges, pose, amin, inc, rmin, rmax), call)
     assert got.shape == want.shape, (
         f"{call} returned shape {got.shape}, expected {want.shape}: one (x, y) row per valid "
         "reading, in beam order"
@@ -99,24 +83,29 @@ def _check_points(
 # ----------------------------------------------------------------------------- wrap_angle
 @WRAP
 @pytest.mark.points(1)
+@MISTAKE("wrapped to [0, 2 pi) instead of [-pi, pi)")
+@HINT("Shift by pi, take the remainder modulo 2 pi, then shift back by pi.")
 def test_wrap_range(student: Any) -> None:
-    """Every output lies in [-pi, pi), for floats over [-50, 50] rad."""
+    """Every wrapped angle lies in [-pi, pi)."""
     rng = np.random.default_rng(544_001)
     for a in rng.uniform(-50.0, 50.0, 300):
         a = float(a)
-        got = _scalar(student.wrap_angle(a), f"wrap_angle({a!r})")
+        got = as_scalar(student.wrap_angle(a), f"wrap_angle({a!r})")
         assert -math.pi <= got < math.pi, f"wrap_angle({a!r}) = {got!r}, outside [-pi, pi)"
 
 
 @WRAP
 @pytest.mark.points(1)
+@MISTAKE("degrees (360) used for angles in radians")
+@HINT("Angles are in radians: one turn is 2 pi, not 360.")
 def test_wrap_equivalent(student: Any) -> None:
-    """Output minus input is a whole number of turns (2 pi), within 1e-9, up to +-1000 rad."""
+    """The wrapped angle is the same angle: it differs from the input by whole turns of 2 pi."""
+    # floats over +-50 rad and +-1000 rad, within 1e-9 rad
     rng = np.random.default_rng(544_002)
     angles = np.concatenate([rng.uniform(-50.0, 50.0, 150), rng.uniform(-1000.0, 1000.0, 150)])
     for a in angles:
         a = float(a)
-        got = _scalar(student.wrap_angle(a), f"wrap_angle({a!r})")
+        got = as_scalar(student.wrap_angle(a), f"wrap_angle({a!r})")
         turns = (got - a) / TWO_PI
         off = abs(turns - round(turns)) * TWO_PI if math.isfinite(turns) else math.inf
         assert off <= 1e-9, (
@@ -127,8 +116,10 @@ def test_wrap_equivalent(student: Any) -> None:
 
 @WRAP
 @pytest.mark.points(1)
+@MISTAKE("pi wrapped to +pi, not -pi (atan2 of sin and cos)")
+@HINT("The interval is half-open: -pi belongs to it, +pi does not.")
 def test_wrap_boundaries(student: Any) -> None:
-    """The half-open interval: odd multiples of pi map to -pi, and 0 stays 0."""
+    """Odd multiples of pi wrap to -pi, and 0 stays 0: the interval is half-open."""
     cases = [
         ("pi", math.pi, -math.pi),
         ("-pi", -math.pi, -math.pi),
@@ -137,7 +128,7 @@ def test_wrap_boundaries(student: Any) -> None:
         ("0", 0.0, 0.0),
     ]
     for label, a, want in cases:
-        got = _scalar(student.wrap_angle(a), f"wrap_angle({label})")
+        got = as_scalar(student.wrap_angle(a), f"wrap_angle({label})")
         assert abs(got - want) <= 1e-12, (
             f"wrap_angle({label}) = {got!r}, expected {want!r}: [-pi, pi) includes -pi, not pi"
         )
@@ -145,8 +136,10 @@ def test_wrap_boundaries(student: Any) -> None:
 
 @WRAP
 @pytest.mark.points(1)
+@HINT("Use numpy operations on the whole array; return float(...) for a single number.")
 def test_wrap_shapes_and_ref(student: Any, ref: Any) -> None:
-    """A float gives a float, arrays keep their shape, values match the reference, no mutation."""
+    """A float gives a float, an array a float64 array of its shape; the input is not changed."""
+    # values equal the reference's within 1e-12, shapes (7,) and (3, 4)
     rng = np.random.default_rng(544_004)
     a = float(rng.uniform(-50.0, 50.0))
     got = student.wrap_angle(a)
@@ -163,7 +156,11 @@ def test_wrap_shapes_and_ref(student: Any, ref: Any) -> None:
         assert np.array_equal(call.args[0], x), (
             f"wrap_angle changed its input array (shape {shape}); return a new array instead"
         )
-        got = _array(call.result, f"wrap_angle(array of shape {shape})")
+        assert np.asarray(call.result).dtype == np.float64, (
+            f"wrap_angle(array of shape {shape}) returned dtype {np.asarray(call.result).dtype}, "
+            "expected float64"
+        )
+        got = as_array(call.result, f"wrap_angle(array of shape {shape})")
         assert got.shape == shape, (
             f"wrap_angle(array of shape {shape}) returned shape {got.shape}, expected {shape}"
         )
@@ -178,40 +175,51 @@ def test_wrap_shapes_and_ref(student: Any, ref: Any) -> None:
 
 
 # ----------------------------------------------------------------------------- scan_to_points
+def _random_scans(rng: np.random.Generator, per_geometry: int) -> Iterator[tuple[str, np.ndarray]]:
+    """``(geometry, ranges)`` with every reading valid, ``per_geometry`` scans per laser."""
+    for geometry, (_, _, n, rmin, rmax) in GEOMETRIES.items():
+        for _ in range(per_geometry):
+            yield geometry, _valid_ranges(rng, n, rmin, rmax)
+
+
 @SCAN
 @pytest.mark.points(2)
+@MISTAKE("beams not turned into the world frame (heading ignored, or x and y swapped)")
+@HINT("Beam i points at theta + angle_min + i * angle_increment in the world; x uses cos.")
 def test_points_frame(student: Any, ref: Any) -> None:
-    """All readings valid: the hit points in the world frame, for several lasers and poses."""
+    """Every valid reading gives its hit point in the world frame, in beam order."""
+    # several lasers (one turning clockwise) and poses, all readings valid
     rng = np.random.default_rng(544_101)
-    for geometry, (_, _, n, rmin, rmax) in GEOMETRIES.items():
-        for _ in range(3):
-            ranges = _valid_ranges(rng, n, rmin, rmax)
-            _check_points(student, ref, ranges, _random_pose(rng), geometry)
+    for geometry, ranges in _random_scans(rng, 3):
+        _check_points(student, ref, ranges, _random_pose(rng), geometry)
 
 
 @SCAN
 @pytest.mark.points(2)
+@MISTAKE("invalid readings (nan, inf, out of range) not skipped")
+@HINT("Keep a reading only when it is finite and range_min <= r <= range_max.")
 def test_points_skip_invalid(student: Any, ref: Any) -> None:
-    """nan, +inf, -inf, too short and too long readings give no point; the rest are right."""
+    """Invalid readings (nan, infinite, too short, too long, negative) give no point."""
     rng = np.random.default_rng(544_102)
-    for geometry, (_, _, n, rmin, rmax) in GEOMETRIES.items():
-        for _ in range(2):
-            ranges = _valid_ranges(rng, n, rmin, rmax)
-            bad = rng.permutation(n)[: n // 3]
-            kinds = np.arange(bad.size) % 6  # every kind of invalid reading in every scan
-            ranges[bad[kinds == 0]] = np.nan
-            ranges[bad[kinds == 1]] = np.inf
-            ranges[bad[kinds == 2]] = -np.inf
-            ranges[bad[kinds == 3]] = rmin * rng.uniform(0.0, 0.99, (kinds == 3).sum())
-            ranges[bad[kinds == 4]] = rmax * rng.uniform(1.01, 3.0, (kinds == 4).sum())
-            ranges[bad[kinds == 5]] = -rng.uniform(0.01, 1.0, (kinds == 5).sum())
-            _check_points(student, ref, ranges, _random_pose(rng), geometry)
+    for geometry, ranges in _random_scans(rng, 2):
+        _, _, n, rmin, rmax = GEOMETRIES[geometry]
+        bad = rng.permutation(n)[: n // 3]
+        kinds = np.arange(bad.size) % 6  # every kind of invalid reading in every scan
+        ranges[bad[kinds == 0]] = np.nan
+        ranges[bad[kinds == 1]] = np.inf
+        ranges[bad[kinds == 2]] = -np.inf
+        ranges[bad[kinds == 3]] = rmin * rng.uniform(0.0, 0.99, (kinds == 3).sum())
+        ranges[bad[kinds == 4]] = rmax * rng.uniform(1.01, 3.0, (kinds == 4).sum())
+        ranges[bad[kinds == 5]] = -rng.uniform(0.01, 1.0, (kinds == 5).sum())
+        _check_points(student, ref, ranges, _random_pose(rng), geometry)
 
 
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("range limits treated as exclusive")
+@HINT("The valid interval is closed: range_min and range_max themselves are valid readings.")
 def test_points_range_limits_inclusive(student: Any, ref: Any) -> None:
-    """Readings exactly at range_min and at range_max are valid, and give points."""
+    """Readings exactly at range_min and at range_max are valid and give points."""
     rng = np.random.default_rng(544_103)
     for geometry, theta in [("kinect57", 0.8), ("lidar360", -2.3)]:
         _, _, n, rmin, rmax = GEOMETRIES[geometry]
@@ -224,13 +232,24 @@ def test_points_range_limits_inclusive(student: Any, ref: Any) -> None:
 
 @SCAN
 @pytest.mark.points(1)
+@MISTAKE("no valid reading: not an empty array of shape (0, 2)")
+@HINT("Build the points with numpy from the valid readings: zero of them is shape (0, 2).")
 def test_points_all_invalid(student: Any) -> None:
-    """A scan without a single valid reading gives an empty array of shape (0, 2)."""
+    """The points are a float64 array of shape (k, 2): shape (0, 2) when no reading is valid."""
     rng = np.random.default_rng(544_104)
     for geometry in ["kinect57", "lidar360"]:
         amin, inc, n, rmin, rmax = GEOMETRIES[geometry]
         ranges = rng.choice([np.nan, np.inf, -np.inf, rmin / 2, rmax * 2, 81.83], n)
         pose = _random_pose(rng)
         call = f"scan_to_points (a {geometry} scan with no valid reading)"
-        got = _array(student.scan_to_points(ranges, pose, amin, inc, rmin, rmax), call)
+        empty = student.scan_to_points(ranges, pose, amin, inc, rmin, rmax)
+        got = as_array(empty, call)
         assert got.shape == (0, 2), f"{call} returned shape {got.shape}, expected (0, 2)"
+        valid = _valid_ranges(rng, n, rmin, rmax)
+        full = student.scan_to_points(valid, pose, amin, inc, rmin, rmax)
+        for what, value in [("no valid reading", empty), ("valid readings", full)]:
+            dtype = np.asarray(value).dtype
+            assert isinstance(value, np.ndarray) and dtype == np.float64, (
+                f"scan_to_points (a {geometry} scan, {what}) returned "
+                f"{type(value).__name__} of dtype {dtype}, expected a numpy array of float64"
+            )
