@@ -3,10 +3,14 @@
 The checks of each notebook live in a subpackage named like the notebook (one module per
 exercise or pair of exercises, beside the cases and helpers they share) and register themselves
 with :func:`~labkit.checks.core.public_check`. What the notebooks' checks share is in
-:mod:`labkit.checks.helpers` (report texts, calls, fixtures) and :mod:`labkit.checks.recurring`
-(the input is unchanged, randomness comes from ``rng``, bad input raises ValueError). They use
-properties and small committed fixtures (``labkit/data/fixtures/``), never the hidden solutions,
-and they differ from the hidden tests.
+:mod:`labkit.checks.helpers` (types, report texts, calling the student, what came back),
+:mod:`labkit.checks.fixtures` (the stored cases) and :mod:`labkit.checks.recurring` (the input
+is unchanged, randomness comes from ``rng``, bad input raises ValueError). They use properties
+and small committed fixtures (``labkit/data/fixtures/``), never the hidden solutions, and they
+differ from the hidden tests. No check computes an exercise's answer: expected values that are
+not worked out by hand or given by a property are stored, computed once by the kit's fixture
+builder. A function that calls the student's other exercises is checked after them
+(:mod:`labkit.checks.dependencies`): its report says first which helper fails.
 """
 
 from labkit.checks import (

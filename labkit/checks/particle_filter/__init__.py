@@ -1,9 +1,11 @@
 """Public checks of notebook 04 (the particle filter).
 
-Each check runs the student's function on a small case built here from first principles (the
-Gaussian formula, the weights' multinomial expectation, the floor/ceil bounds of systematic
-resampling, a circular mean worked out by hand) and, when the answer is wrong, names the likely
-mistake: the seed lab's ``1 / (|dyaw| + d)`` weight, its ``|a| - pi`` angle wrap, weights
+Each check runs the student's function on a small case defined here and compares the answer
+with a property (the weights' multinomial expectation, the floor/ceil bounds of systematic
+resampling, Kolmogorov-Smirnov for uniform particles) or with the values stored for the case in
+``particle_filter.derived.json`` (the Gaussian log-likelihood up to a constant, normalised
+weights, a weighted and circular mean, the noiselessly moved particles: the kit's fixture builder
+computed them, no check does) and, when the answer is wrong, names the likely mistake: the seed lab's ``1 / (|dyaw| + d)`` weight, its ``|a| - pi`` angle wrap, weights
 normalised in linear space (``0 / 0`` for log-weights of -1000), resamplers returning weights
 instead of indices or starting one slot off, low-variance resampling with N random numbers, a
 yaw averaged arithmetically (or not at all, as in the seed), a filter step that resamples always
