@@ -5,11 +5,12 @@ with a property (the weights' multinomial expectation, the floor/ceil bounds of 
 resampling, Kolmogorov-Smirnov for uniform particles) or with the values stored for the case in
 ``particle_filter.derived.json`` (the Gaussian log-likelihood up to a constant, normalised
 weights, a weighted and circular mean, the noiselessly moved particles: the kit's fixture builder
-computed them, no check does) and, when the answer is wrong, names the likely mistake: the seed lab's ``1 / (|dyaw| + d)`` weight, its ``|a| - pi`` angle wrap, weights
-normalised in linear space (``0 / 0`` for log-weights of -1000), resamplers returning weights
-instead of indices or starting one slot off, low-variance resampling with N random numbers, a
-yaw averaged arithmetically (or not at all, as in the seed), a filter step that resamples always
-or never, inputs changed in place, ``np.random`` instead of the ``rng`` argument.
+computed them, no check does) and, when the answer is wrong, names the likely mistake: the seed
+lab's ``1 / (|dyaw| + d)`` weight, its ``|a| - pi`` angle wrap, weights normalised in linear
+space (``0 / 0`` for log-weights of -1000), resamplers returning weights instead of indices or
+starting one slot off, low-variance resampling with N random numbers, a yaw averaged
+arithmetically (or not at all, as in the seed), a filter step that resamples always or never,
+inputs changed in place, ``np.random`` instead of the ``rng`` argument.
 
 Nothing here uses the hidden solutions, and the hidden tests use other cases. Statistical checks
 use fixed seeds, so a given function always gets the same report.
