@@ -52,13 +52,8 @@ def build_map(log, grid, params, beam_stride=1):
     if log.n_scans == 0:
         raise ValueError("the log has no scans")
     geo = log.scan_geometry
-    kept = ScanGeometry(
-        angle_min=geo.angle_min,
-        angle_increment=geo.angle_increment * beam_stride,
-        n_beams=len(range(0, geo.n_beams, beam_stride)),
-        range_min=geo.range_min,
-        range_max=geo.range_max,
-    )
+    n_kept, inc = len(range(0, geo.n_beams, beam_stride)), geo.angle_increment * beam_stride
+    kept = dataclasses.replace(geo, angle_increment=inc, n_beams=n_kept)
     out = np.full(grid.shape, params.l_prior)
     for pose, ranges in zip(log.scan_pose, log.scan_ranges):
         out = integrate_scan(out, grid, pose, ranges[::beam_stride], kept, params)
@@ -68,9 +63,7 @@ def build_map(log, grid, params, beam_stride=1):
 
 def namespace(source: str, **names: Any) -> dict[str, Any]:
     """A notebook's namespace: ``names`` (earlier cells), then ``source`` run in it."""
-    from labkit.scan import ScanGeometry
-
-    ns: dict[str, Any] = {"np": np, "ScanGeometry": ScanGeometry, **names}
+    ns: dict[str, Any] = {"np": np, "dataclasses": dataclasses, **names}
     exec(compile(textwrap.dedent(source), "<notebook cell>", "exec"), ns)
     return ns
 
@@ -195,7 +188,7 @@ def integrate_scan(logodds, grid, pose, ranges, geometry, params):
 
 
 def test_build_map_over_a_wrong_integrate_scan_names_it_first() -> None:
-    ns = namespace(HIT_FREE + BUILD, ref02=ref02, dataclasses=dataclasses)
+    ns = namespace(HIT_FREE + BUILD, ref02=ref02)
     own = run_checks(ns["integrate_scan"])
     assert own.implemented and not own.passed
     report = run_checks(ns["build_map"])
