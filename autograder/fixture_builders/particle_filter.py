@@ -38,8 +38,9 @@ def log_gauss(d2: FloatArray, dyaw: FloatArray, sxy: float, syaw: float) -> Floa
 
 def softmax(lw: FloatArray) -> FloatArray:
     """Log-weights to weights that sum to 1, computed in log space."""
-    w = np.exp(lw - np.max(lw))
-    return w / w.sum()
+    w: FloatArray = np.exp(lw - np.max(lw))
+    out: FloatArray = w / w.sum()
+    return out
 
 
 def noiseless_move(p: FloatArray, prev: FloatArray, now: FloatArray) -> FloatArray:
