@@ -13,13 +13,14 @@ LAB_ARGS ?=
 # Jupyter refuses to run as root unless told; containers and CI machines often are root.
 ALLOW_ROOT := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: help setup setup-lab lab lecture test test-fast lint format bench logs solve release grade clean
+.PHONY: help setup setup-lab lab lecture test test-fast lint format bench logs fixtures solve release grade clean
 
 help:
 	@echo "make lab     set up .venv and start JupyterLab on notebooks/"
 	@echo "make test    set up .venv and run the whole test suite (code, doctests, notebooks, lint)"
 	@echo "make bench   run the benchmarks, write benchmarks/results.json"
 	@echo "make logs    regenerate every recorded run in labkit/data/logs/"
+	@echo "make fixtures regenerate the self-checks' expected values (labkit/data/fixtures/*.derived.json)"
 	@echo "make lint    ruff check, format check and mypy (labkit, autograder)"
 	@echo "make lecture solved notebooks (reference filled in) in JupyterLab, for lecture"
 	@echo "make solve   write solved notebooks (reference solutions filled in) to build/solved/"
@@ -68,6 +69,9 @@ bench: $(STAMP)
 
 logs: $(STAMP)
 	$(PY) -m labkit.world.make_logs
+
+fixtures: $(STAMP)
+	$(PY) -m autograder.fixture_builders
 
 solve: $(STAMP)
 	$(PY) -m autograder.solve --out build/solved
