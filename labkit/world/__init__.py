@@ -23,12 +23,13 @@ Modules, one part each; three of them gather their parts under the name they are
   :mod:`~labkit.world.log_streams` (its streams and checks), :mod:`~labkit.world.log_file`
   (the ``.npz`` layout), :mod:`~labkit.world.carmen` (real CARMEN logs),
   :mod:`~labkit.world.make_logs` (the shipped simulated runs);
-* driving: :mod:`~labkit.world.robot` (limits), :mod:`~labkit.world.sim` (physics and
-  recording), :mod:`~labkit.world.controllers`.
+* driving: :mod:`~labkit.world.robot` (limits), :mod:`~labkit.world.sim` (physics, sensor
+  schedules, carrying the robot), :mod:`~labkit.world.recorder` (the streams it records),
+  :mod:`~labkit.world.controllers`.
 """
 
 from labkit.world.carmen import CarmenFormatError, read_carmen
-from labkit.world.controllers import Scripted, WallFollower, WaypointFollower
+from labkit.world.controllers import Explorer, Scripted, Switch, WallFollower, WaypointFollower
 from labkit.world.log import LogFormatError, RunLog, load_log, save_log
 from labkit.world.raster import occupancy_raster
 from labkit.world.robot import RobotConfig
@@ -44,6 +45,7 @@ from labkit.world.worlds import World, WorldFormatError, available_worlds, load_
 
 __all__ = [
     "CarmenFormatError",
+    "Explorer",
     "IPSConfig",
     "LaserConfig",
     "LogFormatError",
@@ -53,6 +55,7 @@ __all__ = [
     "RunLog",
     "Scripted",
     "Simulator",
+    "Switch",
     "WallFollower",
     "WaypointFollower",
     "World",

@@ -9,11 +9,14 @@ A controller is any callable ``controller(obs) -> (v, omega)`` taking an
 * :class:`Explorer`: drives ahead and turns toward a random open direction when blocked;
 * :class:`WallFollower`: explores by keeping a wall at a set distance on one side, using the
   laser only (works best with a 360-degree lidar).
+
+:class:`Switch` hands over from one controller to another at a set time (a kidnapped robot
+follows a new route from where it was put down).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,7 +24,7 @@ from numpy.typing import ArrayLike
 from labkit.angles import normalize_angle
 from labkit.world.sim import Observation
 
-__all__ = ["Explorer", "Scripted", "WallFollower", "WaypointFollower"]
+__all__ = ["Explorer", "Scripted", "Switch", "WallFollower", "WaypointFollower"]
 
 
 class Scripted:
@@ -279,3 +282,57 @@ class Explorer:
             i = int(self.rng.choice(len(seen), p=weights / weights.sum()))
             self.target = float(normalize_angle(heading + angles[i]))
         return (0.0, 0.0)
+
+
+class Switch:
+    """Drive with ``first`` until ``at`` seconds, then with ``then``.
+
+    Only the controller in charge is called, so each keeps its own state (a
+    :class:`WaypointFollower` picks up where it is). Simulated times are whole ticks of
+    ``1 / physics_hz``, which can miss a decimal time by a rounding error: ``then`` takes over
+    from ``t >= at - 1e-9``.
+
+    Parameters
+    ----------
+    first, then : callable
+        Controllers ``(Observation) -> (v, omega)``.
+    at : float
+        Time of the handover, seconds, finite.
+
+    Examples
+    --------
+    >>> c = Switch(Scripted([(9.0, 0.2, 0.0)]), Scripted([(9.0, 0.0, 0.5)]), at=2.0)
+    >>> from labkit.world.sim import Observation
+    >>> [c(Observation(t, np.zeros(3), np.zeros(3), None, None)) for t in (1.99, 2.0)]
+    [(0.2, 0.0), (0.0, 0.5)]
+    """
+
+    def __init__(
+        self,
+        first: Callable[[Observation], tuple[float, float]],
+        then: Callable[[Observation], tuple[float, float]],
+        at: float,
+    ) -> None:
+        if not (callable(first) and callable(then)):
+            raise TypeError(
+                f"Switch: first and then must be controllers (callables), found "
+                f"{type(first).__name__} and {type(then).__name__}"
+            )
+        if isinstance(at, bool) or not isinstance(at, int | float) or not np.isfinite(at):
+            raise ValueError(f"Switch: at must be a finite time in seconds, found {at!r}")
+        self.first, self.then, self.at = first, then, float(at)
+
+    def __call__(self, obs: Observation) -> tuple[float, float]:
+        """The command of the controller in charge at ``obs.t``.
+
+        Parameters
+        ----------
+        obs : Observation
+            What the robot sees now, passed on unchanged.
+
+        Returns
+        -------
+        tuple of float
+            ``(v, omega)``, m/s and rad/s.
+        """
+        return (self.then if obs.t >= self.at - 1e-9 else self.first)(obs)

@@ -122,6 +122,20 @@ class CommandLimiter:
         """Advance the ramp by ``dt`` seconds toward the (checked) command; returns the twist."""
         return self.ramp(*self.check(v, omega), dt)
 
+    def stop(self) -> None:
+        """The robot is at rest (put down after being carried): the ramp starts again from 0.
+
+        Examples
+        --------
+        >>> lim = CommandLimiter(RobotConfig())
+        >>> _ = lim.applied(0.5, 1.0, dt=0.1)
+        >>> lim.stop()
+        >>> lim.speed, lim.turn_rate
+        (0.0, 0.0)
+        """
+        self.speed = 0.0
+        self.turn_rate = 0.0
+
     def ramp(self, v: float, omega: float, dt: float) -> tuple[float, float]:
         """:meth:`applied` for a twist already returned by :meth:`check` (not checked again)."""
         cfg = self.config

@@ -12,13 +12,18 @@ friction the same way, through capped joints to the static body.
 Sensors fire on integer tick counts, so every rate must divide ``physics_hz``. Each sensor draws
 from its own random stream, spawned from the ``rng`` the simulator is given: same world, same
 ``rng`` seed and same commands give a bit-identical log.
+
+:meth:`Simulator.carry` is the kidnapped robot: picked up and put down elsewhere between two
+ticks, its wheels still, so the true pose jumps and the odometry does not; the log's metadata
+records each carry under ``"kidnaps"``. Carrying draws no random numbers, so a run with a carry
+is bit-identical to the same run without it up to the carry.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,9 +38,12 @@ from labkit.world.laser import LaserConfig, lidar360_config
 from labkit.world.laser_model import simulate_scan
 from labkit.world.log import RunLog
 from labkit.world.odometry import Odometer, OdometryConfig
+from labkit.world.recorder import Streams, plain_config
 from labkit.world.robot import CommandLimiter, RobotConfig
 from labkit.world.solids import CircleObstacle
+from labkit.world.validate import as_pose
 from labkit.world.world_file import load_world, with_start_pose
+from labkit.world.world_layout import OUTSIDE_AREA, robot_overlap
 from labkit.world.world_model import World
 
 __all__ = ["Observation", "Simulator"]
@@ -80,23 +88,6 @@ class _Default:
 
 
 DEFAULT = _Default()
-
-
-@dataclass
-class _Streams:
-    true_t: list[float] = field(default_factory=list)
-    true_pose: list[FloatArray] = field(default_factory=list)
-    cmd_t: list[float] = field(default_factory=list)
-    cmd: list[tuple[float, float]] = field(default_factory=list)
-    odom_t: list[float] = field(default_factory=list)
-    odom_pose: list[FloatArray] = field(default_factory=list)
-    odom_twist: list[FloatArray] = field(default_factory=list)
-    scan_t: list[float] = field(default_factory=list)
-    scan_ranges: list[FloatArray] = field(default_factory=list)
-    scan_pose: list[FloatArray] = field(default_factory=list)
-    scan_odom_pose: list[FloatArray] = field(default_factory=list)
-    ips_t: list[float] = field(default_factory=list)
-    ips_pose: list[FloatArray] = field(default_factory=list)
 
 
 class Simulator:
@@ -188,10 +179,11 @@ class Simulator:
         self._build_space()
         self.tick = 0
         self._command = (0.0, 0.0)
-        self._streams = _Streams()
+        self._streams = Streams()
         self._last_odom_pose = np.zeros(3)
         self._last_odom_true = self.pose()
         self._last_ranges: FloatArray | None = None
+        self._kidnaps: list[dict[str, Any]] = []
         self._record_tick()
 
     # ------------------------------------------------------------------ set-up
@@ -336,6 +328,71 @@ class Simulator:
         self.tick += 1
         self._record_tick()
 
+    def carry(self, pose: ArrayLike) -> None:
+        """Pick the robot up and put it down at rest at ``pose``, now: the kidnapped robot.
+
+        The carry takes no simulated time: the log's true pose at :attr:`t` is where the robot
+        was picked up, every later one follows from ``pose``. The wheels do not turn while it
+        is carried, so the odometry shows no motion across the jump (it goes on measuring the
+        motion since its last reading, in the frame the robot was carried into). Sensors keep
+        their schedules and random streams: no random number is drawn. The carry is recorded
+        in the log's metadata, ``"kidnaps"``: a list of ``{"t": s, "from": [x, y, theta],
+        "to": [x, y, theta]}``.
+
+        Parameters
+        ----------
+        pose : array_like of float, shape (3,)
+            Where to put the robot down, ``(x, y, theta)`` in metres and radians (theta is
+            wrapped to ``[-pi, pi)``).
+
+        Raises
+        ------
+        ValueError
+            If ``pose`` is not three finite numbers, or the robot would not be inside the
+            world's area and clear of every solid there (movable boxes where they are now).
+
+        Examples
+        --------
+        >>> sim = Simulator("office", rng=np.random.default_rng(0))
+        >>> sim.carry([16.5, 9.0, 0.0])
+        >>> sim.pose().tolist(), sim.log().metadata["kidnaps"][0]["from"]
+        ([16.5, 9.0, 0.0], [1.5, 6.0, 0.0])
+        """
+        to = as_pose(pose, "Simulator.carry: pose").copy()
+        if not np.all(np.isfinite(to)):
+            raise ValueError(f"Simulator.carry: pose must be finite, found {to.tolist()}")
+        if not -math.pi <= to[2] < math.pi:  # an angle in range is kept bit for bit
+            to[2] = normalize_angle_scalar(to[2])
+        found = robot_overlap(self.world, to[:2], self.robot.radius, self.box_polygons())
+        if found is not None:
+            clear, seen = (
+                ("inside the world's area", "outside it")
+                if found == OUTSIDE_AREA
+                else ("clear of every solid", f"overlapping '{found}'")
+            )
+            raise ValueError(
+                f"Simulator.carry: pose must leave the robot (radius {self.robot.radius} m) "
+                f"{clear}, found it {seen} at {to[:2].tolist()}"
+            )
+        start = self.pose()
+        # the odometer's reference pose moves with the robot: the rigid motion start -> to
+        turn = to[2] - start[2]
+        c, s = math.cos(turn), math.sin(turn)
+        dx, dy = self._last_odom_true[:2] - start[:2]
+        self._last_odom_true = np.array(
+            [
+                to[0] + c * dx - s * dy,
+                to[1] + s * dx + c * dy,
+                normalize_angle_scalar(to[2] + (self._last_odom_true[2] - start[2])),
+            ]
+        )
+        for body in (self._body, self._control):
+            body.position, body.angle = (float(to[0]), float(to[1])), float(to[2])
+            body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+        self.space.reindex_shapes_for_body(self._body)
+        self._limiter.stop()
+        self._kidnaps.append({"t": self.t, "from": start.tolist(), "to": to.tolist()})
+
     def run(self, controller: Controller, duration: float) -> RunLog:
         """Drive with ``controller`` for ``duration`` seconds and return the log so far.
 
@@ -387,56 +444,24 @@ class Simulator:
     # ------------------------------------------------------------------ recording
     def metadata(self) -> dict[str, Any]:
         """Everything needed to reproduce the run, as JSON-serialisable data."""
-
-        def cfg(c: Any) -> Any:
-            return None if c is None else {k: _plain(v) for k, v in asdict(c).items()}
-
         return {
             "world": self.world.name,
             "physics_hz": self.physics_hz,
             "substeps": self.substeps,
             "control_hz": self.control_hz,
-            "robot": cfg(self.robot),
-            "laser": cfg(self.laser),
-            "odometry": cfg(self.odometry),
-            "ips": cfg(self.ips),
+            "robot": plain_config(self.robot),
+            "laser": plain_config(self.laser),
+            "odometry": plain_config(self.odometry),
+            "ips": plain_config(self.ips),
             "clipped_commands": self._limiter.clipped,
             "final_box_polygons": [p.tolist() for p in self.box_polygons()],
-        }
+        } | ({"kidnaps": [dict(k) for k in self._kidnaps]} if self._kidnaps else {})
 
     def log(self, name: str | None = None, metadata: dict[str, Any] | None = None) -> RunLog:
         """The recorded run so far as a :class:`~labkit.world.log.RunLog`."""
-        s = self._streams
-        meta = self.metadata() | (metadata or {})
-        n_beams = self.laser.n_beams if self.laser else 0
-
-        def rows(values: list[Any], width: int) -> FloatArray:
-            return np.array(values, dtype=np.float64).reshape(len(values), width)
-
-        return RunLog(
+        return self._streams.to_log(
             name=name or f"{self.world.name}_run",
             source=f"sim:{self.world.name}",
-            metadata=meta,
-            true_t=np.array(s.true_t),
-            true_pose=rows(s.true_pose, 3),
-            cmd_t=np.array(s.cmd_t),
-            cmd=rows(s.cmd, 2),
-            odom_t=np.array(s.odom_t),
-            odom_pose=rows(s.odom_pose, 3),
-            odom_twist=rows(s.odom_twist, 2),
-            scan_geometry=self.laser.geometry() if self.laser else None,
-            scan_t=np.array(s.scan_t),
-            scan_ranges=rows(s.scan_ranges, n_beams),
-            scan_pose=rows(s.scan_pose, 3),
-            scan_odom_pose=rows(s.scan_odom_pose, 3),
-            ips_t=np.array(s.ips_t),
-            ips_pose=rows(s.ips_pose, 3),
+            metadata=self.metadata() | (metadata or {}),
+            geometry=self.laser.geometry() if self.laser else None,
         )
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return str(value)
-    return value

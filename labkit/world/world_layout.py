@@ -10,21 +10,24 @@
    every solid.
 
 The first problem found is raised as a :class:`~labkit.world.world_model.WorldFormatError`
-naming the file and the fields involved.
+naming the file and the fields involved. :func:`robot_overlap` is check 3 on its own, for any
+place and any positions of the movable boxes (the simulator uses it to put a carried robot down).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from labkit.world.geometry import circle_polygon_overlap, circles_overlap, polygons_overlap
 from labkit.world.robot import RobotConfig
 from labkit.world.solids import CircleObstacle, FloatArray
 from labkit.world.world_model import World, WorldFormatError
 
-__all__ = ["DEFAULT_ROBOT_RADIUS", "check_layout"]
+__all__ = ["DEFAULT_ROBOT_RADIUS", "OUTSIDE_AREA", "check_layout", "robot_overlap"]
 
 #: Radius of the robot the start pose must leave room for, metres (the simulated TurtleBot's).
 DEFAULT_ROBOT_RADIUS: float = RobotConfig.radius
@@ -33,6 +36,9 @@ DEFAULT_ROBOT_RADIUS: float = RobotConfig.radius
 #: file (``"obstacles[2]"``), ``kind`` is ``"circle"`` (geometry ``[cx, cy, r]``) or ``"poly"``
 #: (geometry the vertices ``(k, 2)``).
 Solid = tuple[str, str, Any]
+
+#: What :func:`robot_overlap` reports for a robot not wholly inside the world's area.
+OUTSIDE_AREA = "outside the area"
 
 
 def check_layout(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> None:
@@ -63,7 +69,7 @@ def check_layout(world: World, robot_radius: float = DEFAULT_ROBOT_RADIUS) -> No
     walls = _wall_pieces(world)
     _check_inside_area(world, solids + walls)
     _check_clear(world, solids, walls)
-    _check_start(world, solids + walls, robot_radius)
+    _check_start(world, robot_radius)
 
 
 def _solids(world: World) -> list[Solid]:
@@ -143,17 +149,66 @@ def _check_clear(world: World, solids: list[Solid], walls: list[Solid]) -> None:
                 )
 
 
-def _check_start(world: World, solids: list[Solid], robot_radius: float) -> None:
-    robot = np.r_[world.start_pose[:2], robot_radius]
-    where = world.start_pose[:2].tolist()
+def robot_overlap(
+    world: World,
+    xy: ArrayLike,
+    robot_radius: float = DEFAULT_ROBOT_RADIUS,
+    movable_polygons: Sequence[FloatArray] | None = None,
+) -> str | None:
+    """What a robot disc centred at ``xy`` overlaps, or None when it is clear of everything.
+
+    Parameters
+    ----------
+    world : World
+        The world.
+    xy : array_like of float, shape (2,)
+        Centre of the robot, metres.
+    robot_radius : float
+        Radius of the robot, metres.
+    movable_polygons : sequence of ndarray (4, 2), optional
+        Where the movable boxes are now; default where the world file puts them.
+
+    Returns
+    -------
+    str or None
+        :data:`OUTSIDE_AREA` when the disc is not inside the world's area, else the field of
+        the first solid it overlaps (obstacles, then movable boxes, then walls, as
+        ``"obstacles[2]"``), else None. Touching does not count.
+
+    Examples
+    --------
+    >>> from labkit.world.worlds import load_world
+    >>> w = load_world("office")
+    >>> robot_overlap(w, [1.5, 6.0]), robot_overlap(w, [2.5, 1.0]), robot_overlap(w, [0.0, 6.0])
+    (None, 'obstacles[0]', 'outside the area')
+    """
+    robot = np.r_[np.asarray(xy, dtype=np.float64), robot_radius]
     if not _inside_area(world, "circle", robot):
+        return OUTSIDE_AREA
+    solids = _solids(world)
+    if movable_polygons is not None:
+        n = len(world.obstacles)
+        boxes = [
+            (label, kind, np.asarray(p))
+            for (label, kind, _), p in zip(solids[n:], movable_polygons, strict=True)
+        ]
+        solids = solids[:n] + boxes
+    for label, kind, geom in solids + _wall_pieces(world):
+        if _overlap("circle", robot, kind, geom):
+            return label
+    return None
+
+
+def _check_start(world: World, robot_radius: float) -> None:
+    found = robot_overlap(world, world.start_pose[:2], robot_radius)
+    where = world.start_pose[:2].tolist()
+    if found == OUTSIDE_AREA:
         raise WorldFormatError(
             f"{world.source}: field 'start_pose': expected the robot (radius {robot_radius} m) "
             f"inside the world's area, found it at {where}"
         )
-    for label, kind, geom in solids:
-        if _overlap("circle", robot, kind, geom):
-            raise WorldFormatError(
-                f"{world.source}: field 'start_pose': expected the robot (radius {robot_radius} "
-                f"m) clear of every solid, found it overlapping '{label}' at {where}"
-            )
+    if found is not None:
+        raise WorldFormatError(
+            f"{world.source}: field 'start_pose': expected the robot (radius {robot_radius} "
+            f"m) clear of every solid, found it overlapping '{found}' at {where}"
+        )

@@ -5,4 +5,4 @@
 
 import pytest
 
-pytest.register_assert_rewrite("log_samples", "sensor_stats", "world_docs")
+pytest.register_assert_rewrite("log_samples", "sensor_stats", "world_docs", "world_shapes")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from labkit.scan import ScanGeometry
-from labkit.world.controllers import Explorer, Scripted, WallFollower, WaypointFollower
+from labkit.world.controllers import Explorer, Scripted, Switch, WallFollower, WaypointFollower
 from labkit.world.sim import Observation
 
 GEOMETRY = ScanGeometry(
@@ -116,3 +116,38 @@ def test_explorer_drives_ahead_when_clear_and_picks_the_only_open_heading_when_b
     assert abs(e.target - (0.2 + math.pi / 2)) < 0.05
     v, w = e(obs((0.0, 0.0, 0.2), ranges=ranges))  # now it turns toward the gap
     assert v == 0.0 and w == pytest.approx(1.5)
+
+
+# ----------------------------------------------------------------------------- Switch
+class Recorder:
+    """A controller that returns a fixed command and remembers the times it was asked."""
+
+    def __init__(self, command):
+        self.command, self.asked = command, []
+
+    def __call__(self, o):
+        self.asked.append(o.t)
+        return self.command
+
+
+def test_switch_hands_over_at_its_time_and_only_asks_the_controller_in_charge():
+    first, then = Recorder((0.3, 0.0)), Recorder((0.0, -0.5))
+    c = Switch(first, then, at=1.5)
+    # simulated times are ticks of 0.01 s: 150 * 0.01 may fall just short of 1.5
+    times = [0.0, 1.0, 1.49, 150 * 0.01, math.nextafter(1.5, 0.0), 2.0]
+    commands = [c(obs(t=t)) for t in times]
+    assert commands == [(0.3, 0.0)] * 3 + [(0.0, -0.5)] * 3
+    assert first.asked == times[:3] and then.asked == times[3:]
+
+
+@pytest.mark.parametrize(
+    ("first", "then", "at", "error", "words"),
+    [
+        (Recorder((0, 0)), "drive", 1.0, TypeError, "first and then must be controllers"),
+        (Recorder((0, 0)), Recorder((0, 0)), math.nan, ValueError, "at must be a finite time"),
+        (Recorder((0, 0)), Recorder((0, 0)), "1", ValueError, "at must be a finite time"),
+    ],
+)
+def test_switch_refuses_what_is_not_a_controller_or_a_time(first, then, at, error, words):
+    with pytest.raises(error, match=words):
+        Switch(first, then, at)

@@ -299,3 +299,130 @@ def test_a_different_seed_changes_the_noise_but_not_the_physics():
     assert np.array_equal(a.true_pose, b.true_pose)  # noise does not push the robot
     assert not np.array_equal(a.scan_ranges, b.scan_ranges, equal_nan=True)
     assert not np.array_equal(a.ips_pose, b.ips_pose)
+
+
+# ----------------------------------------------------------------------------- carrying
+def compose(a, b):
+    """Pose b expressed in the frame of pose a, back in a's parent frame (the test's own)."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return np.array([a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]])
+
+
+def relative(a, b):
+    """Pose b in the frame of pose a: the inverse of compose."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, b[2] - a[2]])
+
+
+def carried_run(t_carry, to, duration=4.0):
+    """Drive in an 8 m x 8 m room with noiseless odometry, carried to ``to`` at ``t_carry``."""
+    sim = Simulator(
+        room(half=4.0, start=(-2.0, -2.0, 0.3)),
+        rng=np.random.default_rng(0),
+        laser=None,
+        ips=None,
+        odometry=OdometryConfig.noiseless(),
+    )
+    controller = Scripted([(2.5, 0.4, 0.3), (9.0, 0.3, -0.5)])
+    sim.run(controller, t_carry)
+    sim.carry(to)
+    return sim.run(controller, duration - t_carry)
+
+
+def angle_error(a, b):
+    return np.abs(np.angle(np.exp(1j * (np.asarray(a) - np.asarray(b)))))
+
+
+@pytest.mark.parametrize("t_carry", [2.0, 2.02])  # on an odometry tick, and between two
+def test_carry_moves_the_truth_and_the_odometry_sees_only_the_wheels(t_carry):
+    to = np.array([2.0, 1.5, 2.0])
+    log = carried_run(t_carry, to)
+    k = round(t_carry * 100)
+    assert log.true_t[k] == pytest.approx(t_carry)
+    before, after = log.true_pose[k], log.true_pose[k + 1]
+    (kidnap,) = log.metadata["kidnaps"]
+    assert kidnap == {"t": log.true_t[k], "from": before.tolist(), "to": to.tolist()}
+    # the truth jumps: picked up at `before`, one tick later next to `to`, at rest
+    assert math.dist(before[:2], after[:2]) > 4.0
+    assert math.dist(after[:2], to[:2]) < 1e-3 and angle_error(after[2], to[2]) < 1e-3
+    # put down at rest: the speed ramps up again from 0 (max_accel 1 m/s^2), not 0.3 m/s on
+    rest = 0.5 * RobotConfig().max_accel * 0.2**2
+    assert math.dist(log.true_pose[k + 20][:2], after[:2]) < rest + 1e-3
+    # noiseless odometry = the wheels' motion: before the carry, the motion since the start;
+    # after it, the motion up to the carry, then the motion since being put down
+    i_last = int(np.searchsorted(log.odom_t, t_carry + 1e-9)) - 1  # last reading before
+    for i, t in enumerate(log.odom_t):
+        j = int(np.argmin(np.abs(log.true_t - t)))
+        if i <= i_last:
+            expected = relative(log.true_pose[0], log.true_pose[j])
+        else:
+            wheels = relative(log.true_pose[0], before)
+            expected = compose(wheels, relative(to, log.true_pose[j]))
+        assert log.odom_pose[i][:2] == pytest.approx(expected[:2], abs=5e-3), t
+        assert angle_error(log.odom_pose[i][2], expected[2]) < 1e-6, t
+    # across the jump the odometry moves by what the wheels did in one 0.05 s reading
+    step = math.dist(log.odom_pose[i_last][:2], log.odom_pose[i_last + 1][:2])
+    assert step < 0.3 * 0.05 + 1e-3
+
+
+def test_carry_draws_no_random_numbers_and_changes_nothing_before_it():
+    def drive(carry):
+        sim = Simulator("office", rng=np.random.default_rng(5))
+        controller = Scripted([(2.0, 0.4, 0.0), (9.0, 0.2, 0.5)])
+        sim.run(controller, 2.0)
+        if carry:
+            sim.carry([16.5, 9.0, 1.0])
+        return sim.run(controller, 2.0)
+
+    a, b = drive(carry=True), drive(carry=False)
+    assert "kidnaps" not in b.metadata  # a run without a carry has no such key
+    for stream in ("true", "odom", "scan", "ips"):
+        t = getattr(a, f"{stream}_t")
+        assert np.array_equal(t, getattr(b, f"{stream}_t"))
+        upto = t <= 2.0 + 1e-9
+        assert upto.sum() > 1 and (~upto).sum() > 1
+        for f in FIELDS:
+            if f.startswith(stream):
+                assert np.array_equal(getattr(a, f)[upto], getattr(b, f)[upto], equal_nan=True), f
+    # after it, the same noise draws: IPS errors about the (different) true poses are equal
+    ea = a.ips_pose[:, :2] - a.pose_at(a.ips_t)[:, :2]
+    eb = b.ips_pose[:, :2] - b.pose_at(b.ips_t)[:, :2]
+    np.testing.assert_allclose(ea, eb, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("pose", "words"),
+    [
+        ((1.0, 0.0, 0.0), "overlapping 'obstacles[0]'"),  # on the static box
+        ((-1.0, 1.0, 0.0), "overlapping 'movable_boxes[0]'"),
+        ((2.95, 0.0, 0.0), "overlapping 'walls[0]'"),  # its bumper in the wall
+        ((9.0, 0.0, 0.0), "inside the world's area, found it outside it"),
+        ((1.0, 2.0), "shape (3,)"),
+        ((1.0, math.nan, 0.0), "finite"),
+    ],
+)
+def test_carry_refuses_a_place_the_robot_cannot_be(pose, words):
+    world = room(
+        obstacles=[{"type": "box", "center": [1.0, 0.0], "size": [0.4, 0.4]}],
+        movable=[{"center": [-1.0, 1.0], "size": [0.4, 0.4]}],
+    )
+    sim = quiet_sim(world)
+    with pytest.raises(ValueError, match=r"Simulator\.carry: pose") as info:
+        sim.carry(pose)
+    assert words in str(info.value)
+    assert sim.pose().tolist() == [0.0, 0.0, 0.0] and "kidnaps" not in sim.metadata()
+
+
+def test_carry_wraps_the_heading_and_puts_the_robot_where_the_boxes_are_now():
+    world = room(movable=[{"center": [1.0, 0.0], "size": [0.4, 0.4], "mass": 1.0}])
+    sim = quiet_sim(world)
+    for _ in range(300):  # push the box well away from where it started
+        sim.step(0.5, 0.0)
+    pushed = sim.box_polygons()[0].mean(axis=0)
+    assert pushed[0] > 1.0 + 0.2 + RADIUS + 0.2  # its start spot is free for the robot now
+    sim.carry([1.0, 0.0, 4.0])  # where the box was: free now
+    assert sim.pose()[2] == pytest.approx(4.0 - 2 * math.pi)
+    assert sim.metadata()["kidnaps"][0]["to"][2] == pytest.approx(4.0 - 2 * math.pi)
+    with pytest.raises(ValueError, match="movable_boxes"):
+        sim.carry([*pushed, 0.0])

@@ -6,11 +6,14 @@ names the file and the fields involved.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 from world_docs import append_to, cases, load_error, mini_world, mutated_error, set_at
 
 from labkit.world.robot import RobotConfig
-from labkit.world.world_layout import DEFAULT_ROBOT_RADIUS
+from labkit.world.world_layout import DEFAULT_ROBOT_RADIUS, OUTSIDE_AREA, robot_overlap
 from labkit.world.worlds import WorldFormatError, parse_world
 
 # (id, mutation, fields the message must name, words it must contain)
@@ -142,3 +145,23 @@ def test_touching_solids_are_allowed():
 def test_default_robot_radius_is_the_simulated_turtlebot_of_the_readme():
     # labkit/data/worlds/README.md documents 0.177 m, the Kobuki base the simulator drives.
     assert DEFAULT_ROBOT_RADIUS == 0.177 == RobotConfig().radius
+
+
+def test_robot_overlap_names_what_a_robot_there_would_overlap():
+    w = parse_world(mini_world())  # room 0.5..5.5 x 0.5..3.5 (walls 0.1 thick), solids inside
+    r = DEFAULT_ROBOT_RADIUS
+    assert robot_overlap(w, [1.2, 1.2]) is None
+    # right above the box's top corner (0.5 m square at (2, 2) turned 0.3 rad)
+    c, s = math.cos(0.3), math.sin(0.3)
+    corner = np.array([2.0 + 0.25 * (c - s), 2.0 + 0.25 * (s + c)])
+    assert robot_overlap(w, corner + np.array([0.0, r + 0.01])) is None
+    assert robot_overlap(w, corner + np.array([0.0, r - 0.01])) == "obstacles[0]"
+    assert robot_overlap(w, [4.0, 2.5]) == "obstacles[2]"  # the circle
+    assert robot_overlap(w, [4.5, 1.2]) == "movable_boxes[0]"
+    assert robot_overlap(w, [0.6, 2.0]) == "walls[0]"
+    assert robot_overlap(w, [0.1, 2.0]) == OUTSIDE_AREA == "outside the area"
+    assert robot_overlap(w, [1.2, 1.2], robot_radius=0.8) == "walls[0]"
+    # the movable boxes where they are now, not where the file put them
+    moved = [w.movable_polygons()[0] + [0.0, 1.5]]
+    assert robot_overlap(w, [4.5, 1.2], movable_polygons=moved) is None
+    assert robot_overlap(w, [4.5, 2.7], movable_polygons=moved) == "movable_boxes[0]"
