@@ -190,7 +190,11 @@ def _dt(dt: float, fn: str) -> float:
 
 
 def _arc(
-    p: FloatArray, v: ArrayLike, omega: ArrayLike, dt: float, extra_turn: ArrayLike = 0.0
+    p: FloatArray,
+    v: FloatArray | float,
+    omega: FloatArray | float,
+    dt: float,
+    extra_turn: FloatArray | float = 0.0,
 ) -> FloatArray:
     """Exact arc motion of validated poses ``p`` (..., 3) with broadcastable ``v``, ``omega``.
 
