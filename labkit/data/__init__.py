@@ -21,7 +21,7 @@ Examples
 --------
 >>> from labkit.data import INTEL_LOG, WORLDS_DIR
 >>> sorted(p.stem for p in WORLDS_DIR.glob("*.json"))
-['lab_room', 'office', 'warehouse']
+['lab_room', 'office', 'two_rooms', 'warehouse']
 >>> INTEL_LOG.name, INTEL_LOG.is_file()
 ('intel-corrected.log.gz', True)
 """

@@ -51,10 +51,14 @@ def test_filter_quality_on_shipped_runs(name):
     assert np.std(ips_err[:, :2]) == pytest.approx(0.3, rel=5 / math.sqrt(2 * n))
     for seed in SEEDS:
         _, track, e_xy, e_yaw, raw = filter_errors(name, seed)
-        t = track.t - track.t[0]
+        # time since the start or since the latest kidnap (the robot carried elsewhere)
+        since = np.full(track.t.shape, np.inf)
+        for k in [{"t": track.t[0]}, *log.metadata.get("kidnaps", [])]:
+            since = np.where(track.t > k["t"], np.minimum(since, track.t - k["t"]), since)
+        since[0] = 0.0
         lost = (e_xy > LOST_XY) | (e_yaw > LOST_YAW)
-        converged_at = t[np.nonzero(lost)[0].max() + 1] if lost.any() else 0.0
-        after = t >= CONVERGE_S
+        converged_at = since[np.nonzero(lost)[0].max() + 1] if lost.any() else 0.0
+        after = since >= CONVERGE_S
         rmse_xy = math.sqrt(np.mean(e_xy[after] ** 2))
         rmse_yaw = math.sqrt(np.mean(e_yaw[after] ** 2))
         where = f"{name} seed {seed}"
