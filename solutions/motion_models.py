@@ -14,6 +14,13 @@ Three models, after Probabilistic Robotics (Thrun, Burgard and Fox, 2005), chapt
   with backward motion and pure rotation handled (the seed lab's ``abs(dist)`` lost the sign of
   backward motion; table 5.6 as printed turns by pi to drive backwards).
 
+Why one file of some 550 lines: :mod:`autograder.solve` writes each exercise of the solved
+notebook from this module's own source, the function with the module-level helpers it uses; a
+helper imported from another module would be missing from the solved cell. Notebook 04's
+carry-over cell brings ``sample_motion_odometry`` with its helpers, which is how
+:mod:`solutions.particle_filter` may import ``_float_array``, ``_odom_pose``, ``_common_turns``
+and ``_sample_odometry`` from here.
+
 Examples
 --------
 >>> rng = np.random.default_rng(0)

@@ -68,6 +68,10 @@ geometry, or with the old increment
 =====================================  ==================================================
 
 Failure messages show one offending case at most, never the inputs in bulk.
+
+One file per notebook, whatever its length: the grader runs one hidden test file per notebook,
+``autograder/hidden/test_<notebook>.py`` (:func:`autograder.grade.hidden_test_file`); the helpers
+every notebook's tests share live in :mod:`autograder.hidden._common`.
 """
 
 from __future__ import annotations

@@ -42,6 +42,10 @@ them, because the kit accepts a student's ``velocity_motion`` with a scalar ``if
 branch (``tests/autograder/test_hidden_03.py``, ``CORRECT``), which cannot take arrays.
 
 Failure messages show one offending case at most, never the inputs in bulk.
+
+One file per notebook, whatever its length: the grader runs one hidden test file per notebook,
+``autograder/hidden/test_<notebook>.py`` (:func:`autograder.grade.hidden_test_file`); the helpers
+every notebook's tests share live in :mod:`autograder.hidden._common`.
 """
 
 from __future__ import annotations

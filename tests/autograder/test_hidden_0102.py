@@ -65,6 +65,10 @@ variants here are written as a student would, mostly without input checks: those
 exercise's bad-input test as well. The templates (``scan_variant``, ``build_variant``) and the
 other correct answers check their input, as a careful student does, so that they keep full marks
 and their wrong variants lose only the tests of their one mistake.
+
+Why one file of some 800 lines: most of it is the table of wrong answers (student code as
+text); notebook 02 grades with notebook 01's functions in its carry-over cell, and both share
+the notebooks and the rounds built here.
 """
 
 from __future__ import annotations

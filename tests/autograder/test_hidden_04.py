@@ -14,6 +14,8 @@ imports, the carried-over ``sample_motion_odometry`` of notebook 03, and exercis
 Grading takes functions by name from the final namespace and each hidden test calls only its
 own exercise's function, so one notebook can hold one variant of every exercise at once: the
 variants are batched into a handful of notebooks (``GROUPS``), which keeps this file fast.
+It is one file of some 600 lines because most of it is that table of variants (student code as
+text), next to the notebooks it is graded in.
 """
 
 from __future__ import annotations
