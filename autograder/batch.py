@@ -14,11 +14,20 @@
 
 Written under ``DIR`` (every file atomically: a temporary file, then :func:`os.replace`)::
 
-    grades.csv                       one row per student: each exercise's points and the total
-    summary.json, summary.md         counts of tests passed and failed, crashes, timeouts, ...
-    students/<id>/record.json        everything graded for the student (the resume record)
-    students/<id>/feedback.md|.html  per test: name, points, a one-line reason
+    grades.csv                       private: one row per student, each exercise's points, total
+    summary.json, .md, .html         the run in words and the class's analytics (plots in .html)
+    students/<id>/record.json        private: everything graded, full messages (the resume record)
+    students/<id>/feedback.md|.html  per test: what it checks, points, the feedback level's reason
     students/<id>/results.json       Gradescope's format (tests with score, max_score, ...)
+
+The private files (the gradebook: ``grades.csv`` and each ``record.json``, which keeps every
+failure message in full, hidden inputs included) are readable by their owner only (0600). The
+reports (feedback pages, ``results.json``, the summaries) get the permissions of any file the
+instructor creates, ``0666`` less the umask (0644 with the usual 022), so that a course folder
+can serve them; a private umask (077) keeps them private too. What students are told follows
+the feedback level (``feedback``, :mod:`autograder.reasons`); the level only changes reports,
+never grades, so a rerun with another level rewrites every student's reports from their record
+without grading anyone again.
 
 A rerun resumes: a student whose ``record.json`` matches their current files (a SHA-256 of
 names and contents) and the grader's settings is not graded again, unless ``regrade``. A crash,
@@ -54,6 +63,7 @@ from autograder.grade import GradingError, grade_jailed, hidden_test_file, prepa
 from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, sha256_of
 from autograder.jail import JailHost, Limits
 from autograder.notebook import NotebookError
+from autograder.reasons import DEFAULT_LEVEL, check_level
 from autograder.reports import (
     NOTEBOOKS,
     feedback_html,
@@ -61,8 +71,9 @@ from autograder.reports import (
     grades_csv,
     gradescope_results,
     summary,
+    summary_html,
     summary_markdown,
-    totals,
+    total_text,
 )
 
 __all__ = [
@@ -73,18 +84,39 @@ __all__ = [
     "grade_class",
     "student_ids",
     "write_atomic",
+    "write_student_reports",
 ]
 
-RECORD_FORMAT = 1
-"""Version of ``record.json``; a record of another format is regraded."""
+RECORD_FORMAT = 2
+"""Version of ``record.json``; a record of another format is regraded (2: typed test fields,
+the cells' places and the bonus rule)."""
 
 
 # ----------------------------------------------------------------------------- atomic files
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and os.replace."""
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux tells it (thread-safe)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o077)  # elsewhere: set and restore (a single-threaded moment)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path: Path, text: str, *, public: bool = False) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and os.replace.
+
+    The file is readable by its owner only (0600), unless ``public``: then it gets what any
+    file the user creates gets, ``0666`` less the umask (0644 with a umask of 022).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        if public:
+            os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
             f.write(text)
             f.flush()
@@ -111,6 +143,14 @@ def _settings_key(
     return h.hexdigest()
 
 
+def write_student_reports(folder: Path, record: dict[str, Any], feedback: str) -> None:
+    """Write a student's feedback pages and results.json (at level ``feedback``) from a record."""
+    write_atomic(folder / "feedback.md", feedback_markdown(record, feedback), public=True)
+    write_atomic(folder / "feedback.html", feedback_html(record, feedback), public=True)
+    results = json.dumps(gradescope_results(record, feedback), indent=1) + "\n"
+    write_atomic(folder / "results.json", results, public=True)
+
+
 def grade_student(
     sub: Submission,
     out: Path,
@@ -119,6 +159,7 @@ def grade_student(
     sandbox: bool | None,
     settings: str,
     student_timeout: float | None = None,
+    feedback: str = DEFAULT_LEVEL,
 ) -> dict[str, Any]:
     """Grade one student's notebooks, write their record and feedback; the record.
 
@@ -126,6 +167,8 @@ def grade_student(
     each in a fresh worker forked from it, so the kit is imported once per student.
     ``student_timeout``: seconds of wall time for all of the student's notebooks; what is not
     done by then fails as a timeout, and the notebooks not started are listed as not graded.
+    ``feedback``: the level of the student's reports (:mod:`autograder.reasons`); the record
+    keeps everything.
     """
     t0 = time.monotonic()
     deadline = None if student_timeout is None else t0 + student_timeout
@@ -144,9 +187,7 @@ def grade_student(
         "seconds": round(time.monotonic() - t0, 3),
     }
     folder = out / "students" / sub.student
-    write_atomic(folder / "feedback.md", feedback_markdown(record))
-    write_atomic(folder / "feedback.html", feedback_html(record))
-    write_atomic(folder / "results.json", json.dumps(gradescope_results(record), indent=1) + "\n")
+    write_student_reports(folder, record, feedback)
     write_atomic(folder / "record.json", json.dumps(record, indent=1) + "\n")  # last: "finished"
     return record
 
@@ -305,6 +346,7 @@ def grade_class(
     sandbox: bool | None = None,
     progress: Callable[[str], None] | None = None,
     student_timeout: float | None = None,
+    feedback: str = DEFAULT_LEVEL,
 ) -> dict[str, Any]:
     """Grade every student of a class folder and write the reports; the run summary.
 
@@ -332,8 +374,19 @@ def grade_class(
         Called with one line per student.
     student_timeout : float, optional
         Wall-time seconds for all of one student's notebooks (see :func:`grade_student`).
+    feedback : {"reasons", "full"}
+        What the students' reports say about a failed test (:mod:`autograder.reasons`):
+        ``"reasons"`` (the default) never quotes a hidden input or a message.
+
+    Raises
+    ------
+    ValueError
+        ``jobs`` below 1, or an unknown ``feedback`` level.
+    NotebookError
+        ``out`` lies inside ``submissions`` (or holds it).
     """
     t0 = time.monotonic()
+    check_level(feedback)
     submissions, out = Path(submissions), Path(out)
     _check_out(out, submissions)
     subs = discover(submissions)
@@ -343,9 +396,9 @@ def grade_class(
     hidden = Path(hidden_dir) if hidden_dir is not None else None
     settings = _settings_key(limits, hidden, student_timeout)
     run = _ClassRun(out, subs, t0, total_timeout, progress or (lambda line: None))
-    todo = run.resume(settings, regrade)
+    todo = run.resume(settings, regrade, feedback)
     run.write_reports(pending=len(todo))  # the resumed students' grades, before anyone runs
-    args = (out, limits, hidden, sandbox, settings, student_timeout)
+    args = (out, limits, hidden, sandbox, settings, student_timeout, feedback)
     if jobs == 1:
         _grade_in_turn(todo, args, run)
     else:
@@ -380,13 +433,19 @@ class _ClassRun:
         self.not_graded: list[str] = []
         self.renamed = {s.student: s.name for s in subs if s.name and s.name != s.student}
 
-    def resume(self, settings: str, regrade: bool) -> list[Submission]:
-        """Keep the up-to-date records of earlier runs (unless ``regrade``); the rest to grade."""
+    def resume(self, settings: str, regrade: bool, feedback: str) -> list[Submission]:
+        """Keep the up-to-date records of earlier runs (unless ``regrade``); the rest to grade.
+
+        A kept student's reports are written again from their record, at level ``feedback``
+        (which may differ from the earlier run's), with today's templates.
+        """
         todo: list[Submission] = []
         for sub in self.subs:
-            old = _load_record(self.out / "students" / sub.student / "record.json")
+            folder = self.out / "students" / sub.student
+            old = _load_record(folder / "record.json")
             if not regrade and old and _up_to_date(old, sub, settings):
                 self.records[sub.student] = old
+                write_student_reports(folder, old, feedback)
                 self.say(f"{sub.student}: up to date, not regraded")
             else:
                 todo.append(sub)
@@ -406,15 +465,15 @@ class _ClassRun:
             renamed=self.renamed,
             pending=pending,
         )
-        write_atomic(self.out / "summary.json", json.dumps(result, indent=1) + "\n")
-        write_atomic(self.out / "summary.md", summary_markdown(result))
+        write_atomic(self.out / "summary.json", json.dumps(result, indent=1) + "\n", public=True)
+        write_atomic(self.out / "summary.md", summary_markdown(result, ordered), public=True)
+        write_atomic(self.out / "summary.html", summary_html(result, ordered), public=True)
         return result
 
     def finished(self, record: dict[str, Any]) -> None:
         """A student's record is in: say their total and rewrite the reports."""
         self.records[record["student"]] = record
-        total, top = totals(record)
-        self.say(f"{record['student']}: {total:g} / {top:g} ({record['seconds']:.1f} s)")
+        self.say(f"{record['student']}: {total_text(record)} ({record['seconds']:.1f} s)")
         self.write_reports(pending=self._left())
 
     def failed(self, sub: Submission, exc: BaseException) -> None:

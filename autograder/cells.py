@@ -39,6 +39,7 @@ __all__ = [
     "MAX_CELL_ERRORS",
     "MESSAGE_LIMIT",
     "CellError",
+    "Place",
     "capped",
     "cell_error",
     "cell_filename",
@@ -47,6 +48,7 @@ __all__ = [
     "exc_message",
     "first_line",
     "new_namespace",
+    "parse_where",
     "run_cell",
     "where",
 ]
@@ -61,6 +63,7 @@ _TYPE_LIMIT = 100
 """Longest exception class name read back from the jail, characters."""
 
 _CELL_FILENAME = re.compile(r"^<notebook cell (\d+)>$")
+_WHERE = re.compile(r"cell (\d{1,6}), line (\d{1,7})")
 
 
 def cell_filename(index: int) -> str:
@@ -117,6 +120,65 @@ def where(exc: BaseException) -> tuple[str, int | None, int | None]:
     return text, cell, line
 
 
+def parse_where(text: str) -> tuple[int | None, int | None]:
+    """``(cell, line)`` of a :func:`where` text, ``(None, None)`` for anything else.
+
+    The text may come from the jail (where the student's code could forge it): only the exact
+    form :func:`where` writes is read, and the numbers are checked against the notebook later
+    (:func:`autograder.grade.place_of`).
+
+    Examples
+    --------
+    >>> parse_where("cell 5, line 3"), parse_where("cell 5, line 3; rm -rf"), parse_where("")
+    ((5, 3), (None, None), (None, None))
+    """
+    m = _WHERE.fullmatch(text.strip()) if isinstance(text, str) else None
+    return (int(m.group(1)), int(m.group(2))) if m else (None, None)
+
+
+@dataclass(frozen=True)
+class Place:
+    """A place in a notebook as its student sees it: the code cell's ``[n]`` and a line.
+
+    Attributes
+    ----------
+    number : int
+        The ``[n]`` JupyterLab shows next to the code cell after *Restart Kernel and Run All
+        Cells*: its position among the notebook's non-blank code cells, from 1 (a blank cell
+        is not run and gets no number).
+    exercise : str
+        The exercise whose cell it is (its tag, or the one exercise function it defines), or
+        ``""``.
+    line : int or None
+        The line in that cell, from 1, when known.
+
+    Examples
+    --------
+    >>> Place(23, "particle_filter_step", 7).describe()
+    'in your particle_filter_step cell ([23], line 7)'
+    >>> Place(4).describe()
+    'in cell [4]'
+    """
+
+    number: int
+    exercise: str = ""
+    line: int | None = None
+
+    def describe(self) -> str:
+        """``in your <exercise> cell ([n], line k)``, or ``in cell [n], line k``."""
+        at = f"[{self.number}]" + (f", line {self.line}" if self.line else "")
+        return f"in your {self.exercise} cell ({at})" if self.exercise else f"in cell {at}"
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Place | None:
+        """A place read back from a record (``dataclasses.asdict``), or ``None``."""
+        if not isinstance(data, dict) or type(data.get("number")) is not int:
+            return None
+        line = data.get("line")
+        exercise = str(data.get("exercise") or "")
+        return cls(data["number"], exercise, line if type(line) is int else None)
+
+
 @dataclass(frozen=True)
 class CellError:
     """A code cell that raised while the notebook ran.
@@ -132,6 +194,9 @@ class CellError:
     line : int or None
         Line of the cell where it was raised, from 1, when known (``None`` when the last
         notebook frame of the traceback is another cell's, e.g. a helper defined earlier).
+
+    Where the student sees the cell (its ``[n]``, its exercise) is a :class:`Place`, found on
+    the trusted side once the notebook is known (:class:`autograder.grade.CodeCells`).
     """
 
     index: int
@@ -142,6 +207,13 @@ class CellError:
     def __str__(self) -> str:
         at = f"cell {self.index}" + (f", line {self.line}" if self.line else "")
         return f"{at}: {self.exc_type}: {self.message}"
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> CellError:
+        """A cell error read back from a record (``dataclasses.asdict``), fields checked."""
+        return cls.from_wire(
+            [data.get("index"), data.get("exc_type", ""), data.get("message", ""), data.get("line")]
+        )
 
     def wire(self) -> list[Any]:
         """The error as it crosses the jail's boundary: ``[index, exc_type, message, line]``."""

@@ -11,10 +11,18 @@ The first word ``gradescope-bundle`` selects the subcommand (:mod:`autograder.gr
 are stored in the bundle); a notebook or folder of that very name is graded as
 ``./gradescope-bundle``.
 
-One notebook: prints the points per exercise and per test (✔ or ✘, with the reason of each
-failure), the cells that raised while the notebook ran, and the total. Exit codes: 0 when
-grading succeeded, whatever the score; 2 for bad usage or a file that is not a readable notebook
-of the kit; 1 when the grading itself failed (hidden tests missing or malformed).
+One notebook: prints the points per exercise and per test (✔ or ✘, what the test checks and,
+for each failure, the feedback level's reason and the test's hint), the cells that raised while
+the notebook ran (as ``[n]``, the number JupyterLab shows after Restart Kernel and Run All
+Cells), and the total (a bonus exercise's points come on top: ``14 / 11 + 3 bonus``). ``--json``
+writes everything, full messages included, whatever the level. Exit codes: 0 when grading
+succeeded, whatever the score; 2 for bad usage or a file that is not a readable notebook of the
+kit; 1 when the grading itself failed (hidden tests missing or malformed).
+
+``--feedback reasons|full`` (one notebook, a class, the Gradescope bundle): what a failed test
+says (:mod:`autograder.reasons`). ``reasons``, the default, names the kind of failure and never
+quotes a hidden input, an expected value or the message of an exception the student's code
+raised; ``full`` adds the message, cut, escaped and without the grader's paths.
 
 A class (:mod:`autograder.batch`: one folder per student, or a flat LMS/Gradescope export of
 files named ``<student>_<notebook>.ipynb``): writes ``grades.csv``, per-student feedback
@@ -44,6 +52,8 @@ from autograder.escape import terminal_text
 from autograder.grade import GradeResult, GradingError, grade_notebook
 from autograder.jail import Limits
 from autograder.notebook import NotebookError
+from autograder.points import out_of, pts
+from autograder.reasons import DEFAULT_LEVEL, LEVELS, check_level, clean_message, student_text
 
 __all__ = ["format_result", "main"]
 
@@ -51,34 +61,43 @@ WIDTH = 60
 """Column of the points in the table."""
 
 
-def _pts(value: float) -> str:
-    return f"{value:g}"
-
-
-def _row(indent: int, label: str, points: float, top: float) -> str:
-    score = f"{_pts(points)} / {_pts(top)}"
+def _row(indent: int, label: str, score: str) -> str:
     return f"{' ' * indent}{label}".ljust(WIDTH) + f"{score:>9}"
 
 
-def format_result(result: GradeResult, source: str | None = None) -> str:
-    """The readable table that :func:`main` prints.
+def format_result(
+    result: GradeResult, source: str | None = None, feedback: str = DEFAULT_LEVEL
+) -> str:
+    """The readable table that :func:`main` prints, failures explained at level ``feedback``.
 
-    It is printed through :func:`~autograder.reports.terminal_text`: student text may hold
+    It is printed through :func:`~autograder.escape.terminal_text`: student text may hold
     escape codes.
     """
+    check_level(feedback)
     title = f"{result.notebook}" + (f"  ({source})" if source else "")
     lines = [title, "=" * len(title)]
-    by_exercise = result.by_exercise()
-    for exercise, (points, top) in by_exercise.items():
-        lines.append(_row(0, exercise, points, top))
-        for t in (t for t in result.tests if t.exercise == exercise):
-            lines.append(_row(2, f"{'✔' if t.passed else '✘'} {t.name}", t.points, t.max_points))
-            if not t.passed and t.message:
-                lines.append(f"      {t.message}")
+    for exercise, (points, top) in result.by_exercise().items():
+        tests = [t for t in result.tests if t.exercise == exercise]
+        bonus = any(t.bonus for t in tests)
+        lines.append(_row(0, exercise + (" (bonus)" if bonus else ""), out_of(points, top)))
+        for t in tests:
+            score = f"{pts(t.points)} / {pts(t.max_points)}"
+            lines.append(_row(2, f"{'✔' if t.passed else '✘'} {t.name}", score))
+            if t.title:
+                lines.append(f"      {t.title}")
+            if not t.passed:
+                lines.append(f"      -> {student_text(t, feedback)}")
+                lines += [f"      hint: {t.hint}"] if t.hint else []
+            elif t.carried_forward:
+                lines.append(f"      {t.carried_forward}")
     if result.cell_errors:
         lines += ["", "cells that raised while the notebook ran:"]
-        lines += [f"  {e}" for e in result.cell_errors]
-    lines += ["-" * (WIDTH + 9), _row(0, "total", result.total, result.max_total)]
+        for e in result.cell_errors:
+            place = result.places.get(e.index)
+            where = place.describe() if place else f"cell {e.index}"
+            lines.append(f"  {where}: {e.exc_type}: {clean_message(e.message)}")
+    total = out_of(result.total, result.max_total, result.max_bonus)
+    lines += ["-" * (WIDTH + 9), f"{'total'.ljust(WIDTH)}{total:>9}"]
     return "\n".join(lines)
 
 
@@ -114,6 +133,17 @@ def _add_limits(parser: argparse.ArgumentParser) -> None:
         )
 
 
+def _add_feedback(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--feedback",
+        choices=LEVELS,
+        default=DEFAULT_LEVEL,
+        help="what students are told about a failed test: 'reasons' (the default: the kind "
+        "of failure and a hint, never a hidden input or a message) or 'full' (the message too, "
+        "cut and without the grader's paths); the instructor's record keeps everything",
+    )
+
+
 def _limits(args: argparse.Namespace) -> Limits:
     return Limits(**{field: getattr(args, field) for field, _, _ in _LIMIT_OPTIONS})
 
@@ -138,13 +168,16 @@ def _bundle_main(argv: Sequence[str]) -> int:
         help="a notebook the assignment grades, e.g. 01_grids_and_bresenham (repeatable; "
         "default: every notebook submitted)",
     )
+    _add_feedback(parser)
     _add_limits(parser)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
     try:
-        path = build_bundle(args.out, notebooks=args.notebook, limits=_limits(args))
+        path = build_bundle(
+            args.out, notebooks=args.notebook, limits=_limits(args), feedback=args.feedback
+        )
     except (ValueError, FileNotFoundError) as exc:
         print(f"labkit-grade gradescope-bundle: error: {exc}", file=sys.stderr)
         return 2
@@ -171,6 +204,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, metavar="DIR", help="a class: the reports folder")
     parser.add_argument("--jobs", type=_positive(int), default=1, help="students at once (1)")
     parser.add_argument("--regrade", action="store_true", help="grade finished students again")
+    _add_feedback(parser)
     _add_limits(parser)
     parser.add_argument(
         "--total-timeout",
@@ -243,7 +277,7 @@ def _grade_one(args: argparse.Namespace, limits: Limits, sandbox: bool | None) -
     except GradingError as exc:
         print(terminal_text(f"labkit-grade: grading failed: {exc}"), file=sys.stderr)
         return 1
-    print(terminal_text(format_result(result, str(args.path))))
+    print(terminal_text(format_result(result, str(args.path), args.feedback)))
     if args.json is not None:
         try:
             args.json.write_text(json.dumps(result.to_dict(), indent=2) + "\n", encoding="utf-8")
@@ -255,6 +289,7 @@ def _grade_one(args: argparse.Namespace, limits: Limits, sandbox: bool | None) -
 
 def _grade_class(args: argparse.Namespace, limits: Limits, sandbox: bool | None) -> int:
     from autograder.batch import grade_class
+    from autograder.reports import run_in_words
 
     if args.out is None:
         print("labkit-grade: error: grading a folder needs --out DIR", file=sys.stderr)
@@ -270,13 +305,11 @@ def _grade_class(args: argparse.Namespace, limits: Limits, sandbox: bool | None)
             sandbox=sandbox,
             progress=lambda line: print(terminal_text(line), flush=True),
             student_timeout=args.student_timeout,
+            feedback=args.feedback,
         )
     except NotebookError as exc:
         print(terminal_text(f"labkit-grade: error: {exc}"), file=sys.stderr)
         return 2
-    print(
-        f"graded {result['graded']} of {result['students']} students: "
-        f"{result['tests_passed']} tests passed, {result['tests_failed']} failed, "
-        f"{result['crashes']} crashes, {result['timeouts']} timeouts; reports in {args.out}"
-    )
+    print("\n".join(run_in_words(result)))
+    print(terminal_text(f"Reports in {args.out} (class summary: summary.html, summary.md)."))
     return 0 if not result["not_graded"] and not result["grading_errors"] else 1

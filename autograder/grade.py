@@ -18,6 +18,8 @@ Examples
 >>> result = grade_notebook("submissions/00_robot_world.ipynb")  # doctest: +SKIP
 >>> result.total, result.max_total  # doctest: +SKIP
 (7, 10)
+>>> result.max_bonus  # a bonus exercise's points come on top of max_total  # doctest: +SKIP
+0
 >>> result.by_exercise()  # doctest: +SKIP
 {'wrap_angle': (3, 4), 'scan_to_points': (4, 6)}
 """
@@ -39,6 +41,7 @@ from typing import Any
 import nbformat
 import pytest
 
+from autograder.cells import Place
 from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, load_notebook, time_budget
 from autograder.jail import Jail, JailHost, Limits, jail_namespace
 from autograder.notebook import CellError, NotebookError, code_of, run_notebook
@@ -48,6 +51,7 @@ from labkit.exercises import CATALOGUE, METADATA_KEY, exercises_in, get_exercise
 __all__ = [
     "HIDDEN_DIR",
     "MAX_NOTEBOOK_MB",
+    "CodeCells",
     "GradeResult",
     "GradingError",
     "Limits",
@@ -91,22 +95,31 @@ class GradeResult:
     jail : dict or None
         How the jail went (``mode`` "bubblewrap" or "fallback", ``restarts``, ``crashes``,
         ``timeouts``); ``None`` when graded in-process. Not compared: the grade is the tests.
+    places : dict
+        ``{cell index: Place}``: where the student sees each cell of :attr:`cell_errors`
+        (its ``[n]``, its exercise, the line); not compared.
     """
 
     notebook: str
     tests: list[TestOutcome] = field(default_factory=list)
     cell_errors: list[CellError] = field(default_factory=list)
     jail: dict[str, Any] | None = field(default=None, compare=False)
+    places: dict[int, Place] = field(default_factory=dict, compare=False)
 
     @property
     def total(self) -> float:
-        """Points earned."""
+        """Points earned, bonus points included (so it may exceed :attr:`max_total`)."""
         return sum(t.points for t in self.tests)
 
     @property
     def max_total(self) -> float:
-        """Points available."""
-        return sum(t.max_points for t in self.tests)
+        """What the notebook is marked out of: the points of its tests, bonus tests excluded."""
+        return sum(t.max_points for t in self.tests if not t.bonus)
+
+    @property
+    def max_bonus(self) -> float:
+        """The bonus points on offer, on top of :attr:`max_total` (the bonus exercises' tests)."""
+        return sum(t.max_points for t in self.tests if t.bonus)
 
     def by_exercise(self) -> dict[str, tuple[float, float]]:
         """``{exercise: (points, max_points)}``, in catalogue order (every exercise listed)."""
@@ -122,14 +135,22 @@ class GradeResult:
             "notebook": self.notebook,
             "total": self.total,
             "max_total": self.max_total,
+            "max_bonus": self.max_bonus,
             "exercises": {
                 name: {"points": points, "max_points": top}
                 for name, (points, top) in self.by_exercise().items()
             },
             "tests": [dataclasses.asdict(t) for t in self.tests],
-            "cell_errors": [dataclasses.asdict(e) for e in self.cell_errors],
+            "cell_errors": [
+                {**dataclasses.asdict(e), "place": _as_dict(self.places.get(e.index))}
+                for e in self.cell_errors
+            ],
             "jail": self.jail,
         }
+
+
+def _as_dict(place: Place | None) -> dict[str, Any] | None:
+    return dataclasses.asdict(place) if place is not None else None
 
 
 # ----------------------------------------------------------------------------- which notebook
@@ -186,19 +207,94 @@ def identify_notebook(
 
 def _defined_exercises(nb: nbformat.NotebookNode) -> list[str]:
     """Catalogue exercise names defined at top level by the notebook's code cells."""
-    names = {e.name for e in CATALOGUE}
     found: list[str] = []
     for cell in nb.cells:
-        if cell.get("cell_type") != "code":
-            continue
-        try:
-            tree = ast.parse(code_of(cell))
-        except (SyntaxError, ValueError):
-            continue
-        for node in tree.body:
-            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name in names:
-                found.append(node.name)
+        if cell.get("cell_type") == "code":
+            found += _cell_defines(cell)
     return list(dict.fromkeys(found))
+
+
+def _cell_defines(cell: nbformat.NotebookNode) -> list[str]:
+    """Catalogue exercise names one code cell defines at top level."""
+    names = {e.name for e in CATALOGUE}
+    try:
+        tree = ast.parse(code_of(cell))
+    except (SyntaxError, ValueError):
+        return []
+    return [
+        node.name
+        for node in tree.body
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name in names
+    ]
+
+
+# ----------------------------------------------------------------------------- where, for students
+class CodeCells:
+    """A notebook's code cells as its student sees them: ``[n]`` and the exercise of each.
+
+    ``[n]`` is what JupyterLab shows next to a code cell after *Restart Kernel and Run All
+    Cells*: its position among the non-blank code cells, from 1 (JupyterLab does not run a blank
+    cell, and it gets no number). Places reported from the jail are checked against the
+    notebook: a cell that is not a code cell of it, or a line beyond the cell's last, is no
+    place (so a submission cannot make the feedback quote a number of its choosing).
+
+    Examples
+    --------
+    >>> nb = nbformat.v4.new_notebook()
+    >>> new = nbformat.v4
+    >>> nb.cells = [new.new_markdown_cell("# 01"), new.new_code_cell("import math"),
+    ...             new.new_code_cell("  "), new.new_code_cell("def f():\\n    1 / 0")]
+    >>> nb.cells[3].metadata["labkit"] = {"exercise": "bresenham"}
+    >>> cells = CodeCells(nb)
+    >>> cells.place(3, 2)
+    Place(number=2, exercise='bresenham', line=2)
+    >>> cells.place(3, 9) is None, cells.place(0, 1) is None, cells.place(1, None)
+    (True, True, Place(number=1, exercise='', line=None))
+    """
+
+    def __init__(self, nb: nbformat.NotebookNode) -> None:
+        self._nb = nb
+        self._numbers: dict[int, tuple[int, int]] = {}  # index -> ([n], lines)
+        for index, cell in enumerate(nb.cells):
+            if cell.get("cell_type") != "code":
+                continue
+            source = cell.get("source", "")
+            source = "".join(source) if isinstance(source, list) else str(source)
+            if source.strip():
+                self._numbers[index] = (len(self._numbers) + 1, source.count("\n") + 1)
+
+    def _exercise(self, index: int) -> str:
+        cell = self._nb.cells[index]
+        tag = cell.get("metadata", {}).get(METADATA_KEY)
+        name = tag.get("exercise") if isinstance(tag, dict) else None
+        if isinstance(name, str) and name in {e.name for e in CATALOGUE}:
+            return name
+        defined = _cell_defines(cell)
+        return defined[0] if len(defined) == 1 else ""
+
+    def place(self, index: int | None, line: int | None) -> Place | None:
+        """The :class:`~autograder.cells.Place` of cell ``index`` (of the file), line ``line``."""
+        if index is None or index not in self._numbers:
+            return None
+        number, lines = self._numbers[index]
+        if line is not None and not 1 <= line <= lines:
+            return None
+        return Place(number, self._exercise(index), line)
+
+    def locate(
+        self, tests: list[TestOutcome], errors: list[CellError]
+    ) -> tuple[list[TestOutcome], dict[int, Place]]:
+        """``tests`` with their :class:`~autograder.cells.Place` filled in; the errors' places."""
+        located = [
+            dataclasses.replace(t, place=self.place(t.cell, t.line)) if t.cell is not None else t
+            for t in tests
+        ]
+        places = {}
+        for e in errors:
+            place = self.place(e.index, e.line) or self.place(e.index, None)
+            if place is not None:
+                places[e.index] = place
+        return located, places
 
 
 # ----------------------------------------------------------------------------- grading
@@ -263,7 +359,9 @@ def grade_notebook(
     if isolation == "inprocess":
         run = run_notebook(prepared.nb, cwd=path.resolve().parent)
         tests = run_hidden_tests(notebook, run.namespace, hidden_dir=hidden_dir)
-        return GradeResult(notebook=notebook, tests=tests, cell_errors=list(run.errors))
+        errors = list(run.errors)
+        tests, places = CodeCells(prepared.nb).locate(tests, errors)
+        return GradeResult(notebook=notebook, tests=tests, cell_errors=errors, places=places)
     return grade_jailed(prepared, hidden_dir=hidden_dir, limits=limits, sandbox=sandbox)
 
 
@@ -351,7 +449,8 @@ def grade_jailed(
             "protections": dict(jail.protections),
         }
     errors = [CellError(index=i, exc_type=t, message=m, line=ln) for i, t, m, ln in run.errors]
-    return GradeResult(notebook=notebook, tests=tests, cell_errors=errors, jail=info)
+    tests, places = CodeCells(prepared.nb).locate(tests, errors)
+    return GradeResult(notebook=notebook, tests=tests, cell_errors=errors, jail=info, places=places)
 
 
 def run_hidden_tests(

@@ -15,7 +15,8 @@ The zip holds::
     run_autograder      bash: runs ``python -m autograder.gradescope run``; if even that fails,
                         writes a results.json with the reason itself
     requirements.txt    the grader's dependencies (labkit's, the [grade] extra, pytest)
-    gradescope.json     the bundle's settings: which notebooks it grades, the jail's limits
+    gradescope.json     the bundle's settings: which notebooks it grades, the jail's limits,
+                        the feedback level
     labkit/ solutions/ autograder/ (hidden tests included; labkit's package data, labkit/data,
                         with it)
     pyproject.toml README.md
@@ -27,6 +28,12 @@ sub-folder) is identified by its cells and graded in the jail (:mod:`autograder.
 :func:`autograder.batch.grade_student` does for one student of a class; the results.json has
 one test per hidden test (name, score, max_score, status, output, visibility), the total score,
 and a message per problem (an unreadable file, no notebook at all, a notebook not submitted).
+Each test's ``output`` is what the feedback level gives (``--feedback reasons|full`` when the
+bundle is built, :mod:`autograder.reasons`; by default the kind of failure and a hint, never a
+hidden input), and its ``visibility`` is the hidden test's (``@pytest.mark.visibility``). A
+bonus exercise's tests are extra credit: ``max_score`` 0, their points in ``score``, the
+status set explicitly (:func:`autograder.reports.gradescope_test`), so Gradescope's maximum is
+the assignment's points without the bonus.
 Gradescope's containers usually cannot create the namespaces bubblewrap needs: then the jail
 falls back (its warning goes to the instructor-only stdout).
 
@@ -57,6 +64,9 @@ from autograder.escape import terminal_text
 from autograder.intake import find_notebooks
 from autograder.jail import Limits
 from autograder.manifest import GRADER_PACKAGES, REPO
+from autograder.plugin import VISIBILITIES
+from autograder.points import out_of
+from autograder.reasons import DEFAULT_LEVEL, LEVELS, check_level
 from autograder.templating import render
 
 __all__ = [
@@ -71,15 +81,13 @@ __all__ = [
     "main",
     "results_for",
     "run",
+    "run_autograder_script",
 ]
 
 BUNDLE_FORMAT = "labkit-gradescope/1"
 CONFIG_NAME = "gradescope.json"
 DEFAULT_OUT = Path("build") / "gradescope" / "labkit-autograder.zip"
 """Where ``labkit-grade gradescope-bundle`` writes the zip by default (relative to the cwd)."""
-VISIBILITIES = ("hidden", "after_due_date", "after_published", "visible")
-"""The visibility values Gradescope accepts for a test and for the whole result."""
-
 _PACKAGES = GRADER_PACKAGES  # autograder.manifest: the kit, its solutions, the grader
 _TOP_FILES = ("pyproject.toml", "README.md")
 _SKIP_DIRS = frozenset({"__pycache__", ".ipynb_checkpoints", ".pytest_cache", ".ruff_cache"})
@@ -90,7 +98,13 @@ SETUP_SH = render("gradescope/setup.sh")
 """``setup.sh``: apt bubblewrap (and Python 3.11+), a venv with requirements.txt (a template,
 ``autograder/templates/gradescope/setup.sh``)."""
 
-RUN_AUTOGRADER = render("gradescope/run_autograder")
+
+def run_autograder_script(feedback: str = DEFAULT_LEVEL) -> str:
+    """``run_autograder`` for a bundle whose students get feedback at level ``feedback``."""
+    return render("gradescope/run_autograder", feedback=check_level(feedback))
+
+
+RUN_AUTOGRADER = run_autograder_script()
 """``run_autograder``: grade the submission; always leave a results.json (a template)."""
 
 
@@ -144,8 +158,13 @@ def bundle_files(repo: Path = REPO) -> list[str]:
     return sorted(files)
 
 
-def _config(notebooks: list[str], limits: Limits) -> dict[str, Any]:
-    return {"format": BUNDLE_FORMAT, "notebooks": notebooks, "limits": dataclasses.asdict(limits)}
+def _config(notebooks: list[str], limits: Limits, feedback: str) -> dict[str, Any]:
+    return {
+        "format": BUNDLE_FORMAT,
+        "notebooks": notebooks,
+        "limits": dataclasses.asdict(limits),
+        "feedback": feedback,
+    }
 
 
 def _add(z: zipfile.ZipFile, name: str, data: bytes, executable: bool = False) -> None:
@@ -163,6 +182,7 @@ def build_bundle(
     notebooks: Sequence[str] | None = None,
     limits: Limits | None = None,
     repo: Path = REPO,
+    feedback: str = DEFAULT_LEVEL,
 ) -> Path:
     """Write the Gradescope autograder zip; its path.
 
@@ -178,11 +198,14 @@ def build_bundle(
         The jail's limits per notebook (default :class:`~autograder.jail.Limits`).
     repo : path
         The repository to bundle.
+    feedback : {"reasons", "full"}
+        What each test's ``output`` tells the student (:mod:`autograder.reasons`).
 
     Raises
     ------
     ValueError
-        ``out`` does not end in ``.zip``, or a notebook has no hidden tests.
+        ``out`` does not end in ``.zip``, a notebook has no hidden tests, or ``feedback`` is
+        not a level.
     FileNotFoundError
         The repository lacks something the bundle needs.
     """
@@ -190,6 +213,7 @@ def build_bundle(
     from autograder.reports import NOTEBOOKS
 
     out = Path(out)
+    check_level(feedback)
     if out.suffix != ".zip":
         raise ValueError(f"out must be a .zip file, found {str(out)!r}")
     chosen = list(dict.fromkeys(notebooks or []))
@@ -209,9 +233,10 @@ def build_bundle(
     try:
         with zipfile.ZipFile(tmp, "w") as z:
             _add(z, "setup.sh", SETUP_SH.encode(), executable=True)
-            _add(z, "run_autograder", RUN_AUTOGRADER.encode(), executable=True)
+            script = run_autograder_script(feedback)
+            _add(z, "run_autograder", script.encode(), executable=True)
             _add(z, "requirements.txt", ("\n".join(_requirements(pyproject)) + "\n").encode())
-            config = json.dumps(_config(chosen, limits), indent=1) + "\n"
+            config = json.dumps(_config(chosen, limits, feedback), indent=1) + "\n"
             _add(z, CONFIG_NAME, config.encode())
             for rel in files:
                 _add(z, rel, (Path(repo) / rel).read_bytes())
@@ -223,14 +248,16 @@ def build_bundle(
 
 
 # ----------------------------------------------------------------------------- running
-def _load_config(source: Path) -> tuple[list[str], Limits]:
+def _load_config(source: Path) -> tuple[list[str], Limits, str]:
+    """The bundle's notebooks, limits and feedback level (``reasons`` if it names none)."""
     path = source / CONFIG_NAME
     data = json.loads(path.read_text(encoding="utf-8"))
     if not isinstance(data, dict) or data.get("format") != BUNDLE_FORMAT:
         raise ValueError(f"{path}: not a {BUNDLE_FORMAT} configuration")
     fields = {f.name for f in dataclasses.fields(Limits)}
     limits = Limits(**{k: v for k, v in data.get("limits", {}).items() if k in fields})
-    return [str(n) for n in data.get("notebooks", [])], limits
+    feedback = check_level(str(data.get("feedback", DEFAULT_LEVEL)))
+    return [str(n) for n in data.get("notebooks", [])], limits, feedback
 
 
 def _submitted(folder: Path) -> tuple[list[Path], list[str]]:
@@ -248,28 +275,20 @@ def _submitted(folder: Path) -> tuple[list[Path], list[str]]:
     ]
 
 
-def _test(name: str, score: float, top: float, output: str, tags: list[str]) -> dict[str, Any]:
-    return {
-        "name": name,
-        "score": score,
-        "max_score": top,
-        "status": "passed" if score >= top else "failed",
-        "output": output,
-        "visibility": "visible",
-        "tags": tags,
-    }
-
-
 def results_for(
-    record: dict[str, Any] | None, notebooks: Sequence[str], notes: Sequence[str] = ()
+    record: dict[str, Any] | None,
+    notebooks: Sequence[str],
+    notes: Sequence[str] = (),
+    feedback: str = DEFAULT_LEVEL,
 ) -> dict[str, Any]:
     """Gradescope's ``results.json`` for a graded submission (``record`` of batch).
 
-    One test per hidden test that ran; for each notebook of ``notebooks`` (the assignment's)
-    that was not graded, one zero test per exercise with its points, so that Gradescope's
-    maximum is the assignment's. ``score`` is the sum of the tests' scores.
+    One test per hidden test that ran (its output at level ``feedback``); for each notebook of
+    ``notebooks`` (the assignment's) that was not graded, one zero test per exercise with its
+    points, so that Gradescope's maximum is the assignment's (a bonus exercise's test has
+    ``max_score`` 0). ``score`` is the sum of the tests' scores.
     """
-    from autograder.reports import gradescope_results
+    from autograder.reports import gradescope_results, gradescope_test
     from labkit.exercises import exercises_in
 
     base: dict[str, Any]
@@ -277,13 +296,9 @@ def results_for(
         base = {"execution_time": 0, "output": "", "tests": []}
         graded: dict[str, Any] = {}
     else:
-        base = gradescope_results(record)
+        base = gradescope_results(record, feedback)
         graded = record["notebooks"]
-    tests = [
-        _test(t["name"], t["score"], t["max_score"], t["output"], t.get("tags", []))
-        for t in base["tests"]
-        if not notebooks or t["name"].split(" / ", 1)[0] in notebooks
-    ]
+    tests = [t for t in base["tests"] if not notebooks or t["name"].split(" / ", 1)[0] in notebooks]
     lines = [*notes, *(line for line in base["output"].splitlines() if line)]
     if notebooks:
         extra = [n for n in graded if n not in notebooks]
@@ -297,7 +312,12 @@ def results_for(
         if done is None:
             lines.append(f"{nb}: no notebook of yours is {nb} ({why}, 0 points)")
         for e in exercises_in(nb):
-            tests.append(_test(f"{nb} / {e.name} ({why})", 0, float(e.points), why, [e.name]))
+            name = f"{nb} / {e.name}{' (bonus)' if e.bonus else ''} ({why})"
+            tests.append(
+                gradescope_test(
+                    name, 0, float(e.points), why, [e.name], passed=False, bonus=e.bonus
+                )
+            )
     return {
         "score": sum(t["score"] for t in tests),
         "execution_time": base["execution_time"],
@@ -314,7 +334,7 @@ def _failure(reason: str, notebooks: Sequence[str], seconds: float) -> dict[str,
     return result
 
 
-def run(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+def run(root: str | os.PathLike[str] | None = None, feedback: str | None = None) -> dict[str, Any]:
     """Grade the submission of a Gradescope layout and write its ``results/results.json``.
 
     Parameters
@@ -322,6 +342,8 @@ def run(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     root : path, optional
         The layout's root (``source/``, ``submission/``, ``results/``); default
         ``$GRADESCOPE_ROOT`` or ``/autograder``.
+    feedback : {"reasons", "full"}, optional
+        The feedback level; default the bundle's (``gradescope.json``), else ``reasons``.
 
     Returns
     -------
@@ -340,8 +362,9 @@ def run(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
         import autograder
 
         print(f"labkit autograder: grader code at {Path(autograder.__file__).parent}", flush=True)
-        notebooks, limits = _load_config(source)
-        result = _grade_submission(root / "submission", notebooks, limits, t0)
+        notebooks, limits, level = _load_config(source)
+        level = check_level(feedback) if feedback is not None else level
+        result = _grade_submission(root / "submission", notebooks, limits, t0, level)
     except Exception as exc:  # the grader's own failure: still a results.json, with a reason
         traceback.print_exc(file=sys.stdout)
         reason = (
@@ -349,7 +372,7 @@ def run(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
             "submission. This is not your fault; please tell your instructor."
         )
         result = _failure(reason, notebooks, time.monotonic() - t0)
-    write_atomic(results_path, json.dumps(result, indent=1) + "\n")
+    write_atomic(results_path, json.dumps(result, indent=1) + "\n", public=True)
     print(
         f"labkit autograder: score {result['score']:g} over {len(result['tests'])} tests, "
         f"{time.monotonic() - t0:.1f} s; wrote {results_path}",
@@ -359,7 +382,7 @@ def run(root: str | os.PathLike[str] | None = None) -> dict[str, Any]:
 
 
 def _grade_submission(
-    folder: Path, notebooks: list[str], limits: Limits, t0: float
+    folder: Path, notebooks: list[str], limits: Limits, t0: float, feedback: str = DEFAULT_LEVEL
 ) -> dict[str, Any]:
     from autograder.batch import Submission, grade_student
 
@@ -380,13 +403,15 @@ def _grade_submission(
             None,
             None,
             "gradescope",
+            feedback=feedback,
         )
     for name, nb in record["notebooks"].items():
         jail = nb.get("jail") or {}
         print(
             terminal_text(
-                f"labkit autograder: {name} ({nb['file']}): {nb.get('total', 0):g} / "
-                f"{nb.get('max_total', 0):g}, jail {jail.get('mode', '?')}, "
+                f"labkit autograder: {name} ({nb['file']}): "
+                f"{out_of(nb.get('total', 0), nb.get('max_total', 0), nb.get('max_bonus', 0))}, "
+                f"jail {jail.get('mode', '?')}, "
                 f"{jail.get('crashes', 0)} crashes, {jail.get('timeouts', 0)} timeouts"
             ),
             flush=True,
@@ -395,7 +420,7 @@ def _grade_submission(
             print(
                 terminal_text(f"labkit autograder: grading error in {name}:\n{nb['grading_error']}")
             )
-    result = results_for(record, notebooks)
+    result = results_for(record, notebooks, feedback=feedback)
     result["execution_time"] = round(time.monotonic() - t0, 3)
     return result
 
@@ -407,11 +432,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="grade a Gradescope layout's submission")
     r.add_argument("--root", type=Path, default=None, help="the layout (default /autograder)")
+    r.add_argument(
+        "--feedback",
+        choices=LEVELS,
+        default=None,
+        help="what students are told about a failed test (default: the bundle's, else reasons)",
+    )
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    run(args.root)
+    run(args.root, args.feedback)
     return 0
 
 

@@ -19,6 +19,12 @@ A hidden test is an ordinary pytest test with two markers and two fixtures::
 - ``@pytest.mark.points(n)`` is what the test is worth; ``@pytest.mark.exercise(name)`` (or a
   module-level ``pytestmark``) names the exercise. Both are required. When grading, the points
   per exercise must add up to the catalogue's (:mod:`labkit.exercises`).
+- Optional, for the feedback and the class summary: ``@pytest.mark.misconception(text)`` (the
+  typical mistake a failure of the test is the sign of, e.g. ``"round() instead of floor()"``),
+  ``@pytest.mark.hint(text)`` (a hint for the student, without hidden values) and
+  ``@pytest.mark.visibility(v)`` with Gradescope's values (:data:`VISIBILITIES`; default
+  ``"visible"``). The first line (or first sentence) of the test's docstring is its title for
+  students: the property it checks, in words, without hidden inputs (:func:`title_of`).
 
 The grader (:func:`autograder.grade.grade_notebook`) runs pytest in-process with
 ``-p autograder.plugin`` and passes a :class:`GradingSession` as a plugin object: it carries the
@@ -32,7 +38,9 @@ successive gradings in one process cannot see each other. For debugging hidden t
 from __future__ import annotations
 
 import copy
+import dataclasses
 import importlib
+import inspect
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -41,12 +49,13 @@ from typing import Any
 
 import pytest
 
-from autograder.cells import MESSAGE_LIMIT, exc_message, first_line, where
+from autograder.cells import MESSAGE_LIMIT, Place, exc_message, first_line, parse_where, where
 from autograder.jail.limits import Kind
 from labkit.exercises import exercises_in, get_exercise
 
 __all__ = [
     "MESSAGE_LIMIT",
+    "VISIBILITIES",
     "GradingSession",
     "NotImplementedByStudent",
     "Student",
@@ -56,10 +65,49 @@ __all__ = [
     "TestOutcome",
     "failure_message",
     "solutions_module",
+    "title_of",
 ]
 
 NOT_IMPLEMENTED = "not implemented yet"
 """The failure message of a test whose student function raised ``NotImplementedError``."""
+
+VISIBILITIES = ("visible", "after_due_date", "after_published", "hidden")
+"""Gradescope's visibilities of a test (``@pytest.mark.visibility``); ``"visible"`` is the default:
+``hidden`` is never shown to students, ``after_due_date`` after the (late) due date,
+``after_published`` once the grades are published."""
+
+TITLE_LIMIT = 200
+"""Longest title of a test, characters (a docstring's first sentence, cut)."""
+
+
+def title_of(doc: str | None, name: str) -> str:
+    """A hidden test's title for students: its docstring's first line, or first sentence.
+
+    The first paragraph of the docstring, on one line, up to its first full stop; RST markup
+    (````code````) dropped. Without a docstring, the test's name in words.
+
+    Examples
+    --------
+    >>> title_of('''Points left of the origin get negative indices (floor).
+    ...
+    ...     More for the instructor.''', "test_x")
+    'Points left of the origin get negative indices (floor).'
+    >>> title_of("``f`` wraps\\n    to [-pi, pi). The rest.", "t")
+    'f wraps to [-pi, pi).'
+    >>> title_of(None, "test_world_to_cell_inside")
+    'world to cell inside'
+    """
+    lines = []
+    for line in inspect.cleandoc(doc or "").splitlines():
+        if not line.strip():
+            break
+        lines.append(line.strip())
+    text = " ".join(lines).replace("``", "")
+    sentence = re.match(r"(.+?[.!?])(\s|$)", text)
+    text = sentence.group(1) if sentence else text
+    if not text:
+        text = name.split("[", 1)[0].removeprefix("test_").replace("_", " ")
+    return text if len(text) <= TITLE_LIMIT else text[: TITLE_LIMIT - 4] + " ..."
 
 
 # ----------------------------------------------------------------------------- results
@@ -93,6 +141,30 @@ class TestOutcome:
         For a test of a dependent exercise that passed only given the student's own helpers
         (:mod:`autograder.carry_forward`): one line saying so and naming the helpers whose
         answers differed; ``""`` otherwise.
+    title : str
+        What the test checks, for students (:func:`title_of` its docstring).
+    misconception : str
+        The typical mistake a failure is the sign of (``@pytest.mark.misconception``), or ``""``.
+    hint : str
+        A hint for the student (``@pytest.mark.hint``), or ``""``.
+    visibility : str
+        Gradescope's visibility of the test (:data:`VISIBILITIES`).
+    bonus : bool
+        Whether it grades a bonus exercise (its points come on top of the maximum).
+    function : str
+        The student function whose call failed the test (kinds other than ``"failed"``), or
+        ``""``.
+    exc_type : str
+        The class name of what the student's code raised (kind ``"error"``), or ``""``.
+    exc_message : str
+        Its message (first line, cut); instructors only: a hostile submission can put the
+        hidden inputs it was called with into it.
+    cell, line : int or None
+        The notebook cell (index in the file, markdown cells count) and its line where the
+        student's code raised, as the jail reported it.
+    place : Place or None
+        The same place as the student sees it (the code cell's ``[n]``, the exercise of the
+        cell), checked against the notebook by :func:`autograder.grade.place_of`.
     """
 
     __test__ = False  # not a test class, whatever pytest thinks of the name
@@ -106,6 +178,44 @@ class TestOutcome:
     nodeid: str = ""
     kind: Kind = Kind.OK
     carried_forward: str = ""
+    title: str = ""
+    misconception: str = ""
+    hint: str = ""
+    visibility: str = "visible"
+    bonus: bool = False
+    function: str = ""
+    exc_type: str = ""
+    exc_message: str = ""
+    cell: int | None = None
+    line: int | None = None
+    place: Place | None = None
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TestOutcome:
+        """A test outcome read back from a record (``dataclasses.asdict`` of one).
+
+        Fields a record of an earlier version lacks take their defaults (``bonus`` the
+        catalogue's); a kind or visibility that is not one of the known values becomes
+        ``"failed"`` / ``"visible"``.
+        """
+        names = {f.name for f in dataclasses.fields(cls)} - {"kind", "place", "visibility"}
+        values = {k: data[k] for k in names if k in data}
+        if "bonus" not in values:
+            try:
+                values["bonus"] = get_exercise(str(data.get("exercise"))).bonus
+            except KeyError:
+                values["bonus"] = False
+        try:
+            kind = Kind(data.get("kind") or "")
+        except ValueError:
+            kind = Kind.FAILED
+        visibility = data.get("visibility", "visible")
+        return cls(
+            **values,
+            kind=kind,
+            place=Place.from_dict(data.get("place")),
+            visibility=visibility if visibility in VISIBILITIES else "visible",
+        )
 
 
 @dataclass
@@ -181,6 +291,8 @@ class StudentError(Exception):
         Its message (first line, cut at :data:`MESSAGE_LIMIT` characters).
     where : str
         ``"cell 5, line 3"`` when the exception came from a notebook cell, else ``""``.
+    cell, line : int or None
+        The same place as numbers (:func:`autograder.cells.parse_where`), or ``None``.
     """
 
     kind = Kind.ERROR
@@ -189,6 +301,7 @@ class StudentError(Exception):
         self, function: str, exc_type: str, message: str, where: str = "", kind: str = ""
     ) -> None:
         self.function, self.exc_type, self.message, self.where = function, exc_type, message, where
+        self.cell, self.line = parse_where(where)
         if kind:
             self.kind = Kind(kind)
         super().__init__(self.describe())
@@ -322,10 +435,20 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 def pytest_configure(config: pytest.Config) -> None:
     """Register the hidden tests' markers and the error-carried-forward plugin."""
-    config.addinivalue_line("markers", "points(n): what a hidden test is worth")
-    config.addinivalue_line("markers", "exercise(name): the exercise a hidden test grades")
+    for line in _MARKERS:
+        config.addinivalue_line("markers", line)
     if not config.pluginmanager.has_plugin("autograder.carry_forward"):
         config.pluginmanager.import_plugin("autograder.carry_forward")
+
+
+_MARKERS = (
+    "points(n): what a hidden test is worth",
+    "exercise(name): the exercise a hidden test grades",
+    "misconception(text): the typical mistake a failure of a hidden test is the sign of",
+    "hint(text): a hint for the student when a hidden test fails, without hidden values",
+    "visibility(v): Gradescope's visibility of a hidden test: " + ", ".join(VISIBILITIES),
+)
+"""The hidden tests' markers (the grader runs them with ``--strict-markers``)."""
 
 
 def _session(config: pytest.Config) -> GradingSession | None:
@@ -364,7 +487,16 @@ def pytest_collection_modifyitems(
         except KeyError as exc:
             problems.append(f"{item.nodeid}: {exc.args[0]}")
             continue
-        item.stash[_STATE] = {"exercise": name, "points": value, "passed": None, "message": ""}
+        about = _about(item, problems)
+        if about is None:
+            continue
+        item.stash[_STATE] = {
+            "exercise": name,
+            "points": value,
+            "passed": None,
+            "message": "",
+            "about": about,
+        }
         totals[name] = totals.get(name, 0) + value
         if grading is not None:
             grading.collected.append((item.nodeid, name, value))
@@ -382,6 +514,38 @@ def pytest_collection_modifyitems(
         if grading is not None:
             grading.problems.extend(problems)
         raise pytest.UsageError("hidden tests are malformed:\n  " + "\n  ".join(problems))
+
+
+def _text_marker(item: pytest.Item, name: str, problems: list[str]) -> str | None:
+    """The one string argument of marker ``name`` (``""`` without it); None, with a problem."""
+    marker = item.get_closest_marker(name)
+    if marker is None:
+        return ""
+    if len(marker.args) != 1 or marker.kwargs or not isinstance(marker.args[0], str):
+        problems.append(f"{item.nodeid}: @pytest.mark.{name} takes one string")
+        return None
+    return marker.args[0].strip()
+
+
+def _about(item: pytest.Item, problems: list[str]) -> dict[str, Any] | None:
+    """A test's title, misconception, hint and visibility; None (with a problem) if malformed."""
+    values = {name: _text_marker(item, name, problems) for name in ("misconception", "hint")}
+    visibility = _text_marker(item, "visibility", problems)
+    if visibility and visibility not in VISIBILITIES:
+        problems.append(
+            f"{item.nodeid}: @pytest.mark.visibility({visibility!r}): expected one of "
+            + ", ".join(VISIBILITIES)
+        )
+        return None
+    if visibility is None or None in values.values():
+        return None
+    doc = getattr(getattr(item, "obj", None), "__doc__", None)
+    return {
+        "title": title_of(doc, item.name),
+        "misconception": values["misconception"],
+        "hint": values["hint"],
+        "visibility": visibility or "visible",
+    }
 
 
 def _carried_note(item: pytest.Item, exercise: str) -> str:
@@ -445,6 +609,14 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
         state["passed"] = False
         exc = call.excinfo.value if call.excinfo else None
         state["kind"] = exc.kind if isinstance(exc, StudentError) else Kind.FAILED
+        if isinstance(exc, StudentError):
+            state["student"] = {
+                "function": exc.function,
+                "exc_type": exc.exc_type if exc.kind == Kind.ERROR else "",
+                "exc_message": exc.message if exc.kind == Kind.ERROR else "",
+                "cell": exc.cell,
+                "line": exc.line,
+            }
         reason = failure_message(call.excinfo) if call.excinfo else "failed"
         state["message"] = reason if report.when != "teardown" else f"teardown: {reason}"
     elif report.skipped and state["passed"] is None:
@@ -468,6 +640,9 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
                     nodeid=item.nodeid,
                     kind=Kind.OK if passed else state.get("kind", Kind.FAILED),
                     carried_forward=_carried_note(item, state["exercise"]) if passed else "",
+                    bonus=get_exercise(state["exercise"]).bonus,
+                    **state["about"],
+                    **({} if passed else state.get("student", {})),
                 )
             )
     return report

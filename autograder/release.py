@@ -54,7 +54,9 @@ import tomli_w
 
 from autograder.leaks import find_leaks
 from autograder.manifest import PUBLIC_SOURCES, REPO, REQUIRED_DATA
+from autograder.points import exercise_points, maximum, total_phrase
 from autograder.templating import render
+from labkit.exercises import Exercise, get_exercise
 
 __all__ = [
     "MARKER",
@@ -224,25 +226,31 @@ def _notebook_summary(name: str, nb: Any) -> tuple[str, list[str]]:
     return title, exercises
 
 
-def _points(name: str) -> int | None:
+def _exercise(name: str) -> Exercise | None:
     try:
-        from labkit.exercises import get_exercise
-    except ImportError:  # pragma: no cover - labkit is a dependency of the autograder
-        return None
-    try:
-        return get_exercise(name).points
+        return get_exercise(name)
     except KeyError:
         return None
 
 
 def _readme(project: dict[str, Any], notebooks: list[tuple[str, str, list[str]]]) -> str:
+    """The student README: set-up, the notebooks (exercises with their points), self-checks.
+
+    Points follow the one rule of :mod:`autograder.points`: ``grid_traversal (bonus, 3
+    points)``, and per notebook ``11 points + 3 bonus``.
+    """
     rows = []
-    for file, title, exercises in notebooks:
-        listed = []
-        for name in exercises:
-            points = _points(name)
-            listed.append(f"`{name}`" + (f" ({points} pts)" if points is not None else ""))
-        rows.append(f"| `{file}` | {title} | {', '.join(listed) or 'none'} |")
+    for file, title, names in notebooks:
+        exercises = [(name, _exercise(name)) for name in names]
+        listed = [
+            f"`{name}`" + (f" ({exercise_points(e)})" if e is not None else "")
+            for name, e in exercises
+        ]
+        known = [e for _, e in exercises if e is not None]
+        cell = ", ".join(listed) or "none"
+        if known:
+            cell += f"; {total_phrase(*maximum(known))}"
+        rows.append(f"| `{file}` | {title} | {cell} |")
     return render(
         "release/README.md",
         description=project.get("description", ""),

@@ -11,6 +11,9 @@ from __future__ import annotations
 import csv
 import inspect
 import json
+import os
+import shutil
+import stat
 import textwrap
 from pathlib import Path
 
@@ -21,7 +24,9 @@ from submissions import read_grades
 import solutions.robot_world as ref
 from autograder.batch import discover, grade_class
 from autograder.cli import main as grade_main
+from autograder.escape import markdown_text
 from autograder.jail import Limits
+from autograder.reasons import clean_message
 from labkit.exercises import METADATA_KEY
 
 LIMITS = Limits(call_timeout=8.0, cell_timeout=30.0, notebook_timeout=120.0)
@@ -108,13 +113,60 @@ def test_feedback_and_gradescope_results(graded, klass: Path) -> None:
         for t in results["tests"]:
             assert set(t) >= {"name", "score", "max_score", "output", "visibility"}
             assert 0 <= t["score"] <= t["max_score"]
-            assert len(t["output"]) <= 300 and "def " not in t["output"]
+            lines = t["output"].splitlines()  # the reason, a hint, a carried-forward note
+            assert len(lines) <= 3 and all(len(line) <= 300 for line in lines), lines
+            assert "def " not in t["output"]
         assert results["score"] == sum(t["score"] for t in results["tests"])
         assert str(klass) not in md + page + json.dumps(results)
     carol = (out / "students" / "carol" / "feedback.md").read_text()
     assert "time limit" in carol and "ended the notebook's process" in carol
     bob = (out / "students" / "bob" / "feedback.md").read_text()
     assert "notes.ipynb" in bob and "not valid JSON" in bob
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def test_reports_are_ordinary_files_and_the_gradebook_private(graded) -> None:
+    out, _, _ = graded
+    public = 0o666 & ~_umask()  # what any file the instructor creates gets
+    for name in ("summary.md", "summary.html", "summary.json"):
+        assert stat.S_IMODE((out / name).stat().st_mode) == public, name
+    assert stat.S_IMODE((out / "grades.csv").stat().st_mode) == 0o600
+    for student in ("alice", "bob", "carol"):
+        folder = out / "students" / student
+        for name in ("feedback.md", "feedback.html", "results.json"):
+            assert stat.S_IMODE((folder / name).stat().st_mode) == public, (student, name)
+        assert stat.S_IMODE((folder / "record.json").stat().st_mode) == 0o600, student
+
+
+def test_another_feedback_level_rewrites_the_reports_without_grading(
+    graded, klass: Path, tmp_path: Path
+) -> None:
+    out, _, _ = graded
+    copy = tmp_path / "reports"
+    shutil.copytree(out, copy)
+    message = next(
+        t["message"]
+        for t in json.loads((copy / "students" / "bob" / "record.json").read_text())["notebooks"][
+            "00_robot_world"
+        ]["tests"]
+        if t["kind"] == "failed"
+    )
+    before = (copy / "students" / "bob" / "feedback.md").read_text()
+    assert "wrong answer" in before and markdown_text(message) not in before
+    lines: list[str] = []
+    grade_class(klass, copy, limits=LIMITS, progress=lines.append, feedback="full")
+    assert sorted(line.split(":")[0] for line in lines) == ["alice", "bob", "carol"]
+    assert all("up to date, not regraded" in line for line in lines), lines
+    after = (copy / "students" / "bob" / "feedback.md").read_text()
+    assert markdown_text(clean_message(message)) in after
+    assert (copy / "grades.csv").read_text() == (out / "grades.csv").read_text()
+    with pytest.raises(ValueError, match="feedback must be one of reasons, full"):
+        grade_class(klass, copy, limits=LIMITS, feedback="everything")
 
 
 def test_rerun_resumes_and_regrades_only_what_changed(graded, klass: Path) -> None:

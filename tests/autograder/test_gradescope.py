@@ -63,6 +63,12 @@ TEST_KEYS = {
 VISIBILITY = {"hidden", "after_due_date", "after_published", "visible"}
 
 
+def bonus_points(test: dict) -> float:
+    """The points on offer of a bonus test (extra credit), 0 for any other test."""
+    extra = test.get("extra_data") or {}
+    return float(extra.get("bonus_points", 0)) if extra.get("bonus") else 0.0
+
+
 def check_spec(results: dict) -> None:
     """Assert that ``results`` follows Gradescope's results.json format."""
     assert set(results) <= TOP_KEYS, set(results) - TOP_KEYS
@@ -74,9 +80,14 @@ def check_spec(results: dict) -> None:
         assert set(t) <= TEST_KEYS, set(t) - TEST_KEYS
         assert isinstance(t["name"], str) and t["name"]
         assert isinstance(t["score"], int | float) and isinstance(t["max_score"], int | float)
-        assert 0 <= t["score"] <= t["max_score"]
         assert t.get("status", "passed") in {"passed", "failed"}
-        assert (t.get("status") == "passed") == (t["score"] == t["max_score"])
+        if bonus_points(t):  # extra credit: nothing counts towards the maximum
+            assert t["max_score"] == 0 and "(bonus)" in t["name"]
+            assert t["score"] in (0, bonus_points(t))
+            assert (t["status"] == "passed") == (t["score"] == bonus_points(t))
+        else:
+            assert 0 <= t["score"] <= t["max_score"]
+            assert (t.get("status") == "passed") == (t["score"] == t["max_score"])
         assert isinstance(t.get("output", ""), str)
         assert t.get("visibility", "visible") in VISIBILITY
     # the overall score is the sum of the tests' (none else is given)
@@ -181,6 +192,14 @@ def test_cli_subcommand_and_paths(
     assert grade_main(["gradescope-bundle", "--out", str(out), "--notebook", NB01]) == 0
     with zipfile.ZipFile(out) as z:
         assert json.loads(z.read("gradescope.json"))["notebooks"] == [NB01]
+        assert json.loads(z.read("gradescope.json"))["feedback"] == "reasons"
+        assert '--feedback "reasons"' in z.read("run_autograder").decode()
+    full = tmp_path / "full.zip"
+    assert grade_main(["gradescope-bundle", "--out", str(full), "--feedback", "full"]) == 0
+    with zipfile.ZipFile(full) as z:
+        assert json.loads(z.read("gradescope.json"))["feedback"] == "full"
+        assert '--feedback "full"' in z.read("run_autograder").decode()
+    assert grade_main(["gradescope-bundle", "--out", str(full), "--feedback", "all"]) == 2
     assert grade_main(["gradescope-bundle", "--out", str(tmp_path / "x.tar")]) == 2
     assert grade_main(["gradescope-bundle", "--out", str(out), "--notebook", "99_nope"]) == 2
     assert "99_nope" in capsys.readouterr().err
@@ -195,18 +214,22 @@ def test_cli_subcommand_and_paths(
 # ----------------------------------------------------------------------------- run_autograder
 def test_solved_notebook_full_marks_and_stub_zero(layout: Path) -> None:
     expected = hidden_points(NB01)
-    top = sum(expected.values())
+    bonus = {e.name for e in exercises_in(NB01) if e.bonus}
+    assert bonus, "notebook 01 has a bonus exercise (grid_traversal)"
+    top = sum(v for k, v in expected.items() if k not in bonus)  # 11: marked out of
     stub = nbformat.read(STUB01, as_version=4)
     submit(layout, {"work/my homework.ipynb": solve_notebook(stub), "README.txt": "hi"})
     results, log = run_autograder(layout)
     assert str(layout / "source" / "autograder") in log  # the bundle's own grader ran
-    assert results["score"] == pytest.approx(top)
+    assert results["score"] == pytest.approx(sum(expected.values()))  # 14: the bonus on top
+    assert sum(t["max_score"] for t in results["tests"]) == pytest.approx(top)
     assert all(t["status"] == "passed" for t in results["tests"])
     per: dict[str, float] = {}
     for t in results["tests"]:
         assert t["name"].startswith(f"{NB01} / ")
         (exercise,) = t["tags"]
-        per[exercise] = per.get(exercise, 0) + t["max_score"]
+        assert (exercise in bonus) == (bonus_points(t) > 0)
+        per[exercise] = per.get(exercise, 0) + t["max_score"] + bonus_points(t)
     assert per == pytest.approx(expected)
     n_tests = len(results["tests"])
 
@@ -216,6 +239,7 @@ def test_solved_notebook_full_marks_and_stub_zero(layout: Path) -> None:
     assert len(results["tests"]) == n_tests
     assert sum(t["max_score"] for t in results["tests"]) == pytest.approx(top)
     assert all(t["status"] == "failed" and t["output"] for t in results["tests"])
+    assert {t["output"] for t in results["tests"]} == {"not implemented yet"}
 
 
 def test_broken_submissions_still_get_results(layout: Path) -> None:

@@ -514,10 +514,15 @@ def test_h_cli_prints_the_table_and_writes_json(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = write(minimal_notebook(wrap=WRONG_WRAP["arctan2"][0]), tmp_path / "sub.ipynb")
+    message = "wrap_angle(pi) = 3.141592653589793, expected -3.141592653589793"
     assert grade_main([str(path)]) == 0
     out = capsys.readouterr().out
     assert "✘ test_wrap_boundaries" in out and "✔ test_points_frame" in out
-    assert "wrap_angle(pi) = 3.141592653589793, expected -3.141592653589793" in out
+    assert "wrong answer" in out and message not in out  # the default level: --feedback reasons
+    assert out.rstrip().splitlines()[-1].split() == ["total", "9", "/", "10"]
+    assert grade_main([str(path), "--feedback", "full"]) == 0
+    out = capsys.readouterr().out
+    assert f"wrong answer: {message}" in out
     assert out.rstrip().splitlines()[-1].split() == ["total", "9", "/", "10"]
     report = tmp_path / "result.json"
     assert grade_main([str(path), "--json", str(report)]) == 0

@@ -70,6 +70,10 @@ def unreadable() -> dict[str, tuple[bytes, str]]:
     }
 
 
+RECORD_ONLY = {"wrong_signature": ["positional argument"]}
+"""Phrases of a message the student's code raised: in the record, never in the feedback."""
+
+
 @functools.cache
 def readable() -> dict[str, tuple[nbformat.NotebookNode, dict[str, float], list[str]]]:
     """``{student: (notebook, expected points, phrases its feedback must contain)}``."""
@@ -110,7 +114,7 @@ def readable() -> dict[str, tuple[nbformat.NotebookNode, dict[str, float], list[
                 ),
             ),
             {"wrap_angle": W},
-            ["scan_to_points raised TypeError", "positional argument"],
+            ["scan_to_points raised TypeError"],
         ),
         "class_instead": (
             notebook(
@@ -227,6 +231,10 @@ def test_a_readable_notebook_earns_what_is_there(graded: dict[str, Any], student
     for t in nb["tests"]:
         assert t["passed"] or t["message"], t  # every lost point has a reason
         assert len(t["message"]) <= 300
+    messages = " ".join(t["message"] for t in nb["tests"])
+    for phrase in RECORD_ONLY.get(student, []):  # the instructor's record keeps the message,
+        assert phrase in messages, (student, phrase)
+        assert phrase not in text, (student, phrase)  # the default feedback level does not
 
 
 def test_broken_cells_are_reported_and_skipped(graded: dict[str, Any]) -> None:

@@ -119,6 +119,10 @@ def test_student_readme_and_makefile(release: Path) -> None:
         assert name in readme
     for word in ("solutions", "autograder", "hidden test", "reference solution"):
         assert word not in readme.lower()
+    # points as the notebooks say them: the bonus marked, the plural right, one rule
+    assert "`grid_traversal` (bonus, 3 points)" in readme and "`bresenham` (6 points)" in readme
+    assert "`prob_to_logodds` (1 point)" in readme and "11 points + 3 bonus" in readme
+    assert " pts" not in readme and "1 points" not in readme
     makefile = (release / "Makefile").read_text()
     assert "pip install --quiet -e '.[lab]'" in makefile
     assert "jupyter lab $(ALLOW_ROOT) $(LAB_ARGS) notebooks/" in makefile

@@ -118,7 +118,9 @@ def batch(tmp_path_factory: pytest.TempPathFactory, solved_outside: Path) -> dic
                 seen_rows.append({row["student"] for row in csv.DictReader(f)})
 
     start = time.monotonic()
-    summary = grade_class(subs, out, jobs=2, limits=LIMITS, progress=progress)
+    # feedback="full": the escaping tests below need the hostile message shown (at the default
+    # level no message of the student's code reaches a report: tests/autograder/test_feedback.py)
+    summary = grade_class(subs, out, jobs=2, limits=LIMITS, progress=progress, feedback="full")
     seconds = time.monotonic() - start
     grades = read_grades(out)
     return {
@@ -224,7 +226,7 @@ def test_hostile_messages_render_as_text_in_markdown(batch: dict[str, Any]) -> N
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in rendered  # shown, as text
     tests = record(batch, "xss")["notebooks"]["00_robot_world"]["tests"]
     assert len(re.findall(r"<tr>", rendered)) == 1 + len(tests), "a message broke the table"
-    assert rendered.count("<td>") == 4 * len(tests)
+    assert rendered.count("<td>") == 5 * len(tests)  # mark, what is checked, exercise, points, why
 
 
 def test_hostile_messages_render_as_text_in_html(batch: dict[str, Any]) -> None:
@@ -296,7 +298,16 @@ def test_single_file_mode_prints_no_escape_codes(tmp_path: Path) -> None:
     path = tmp_path / NAME
     nbformat.write(hostile_message(), path)
     done = subprocess.run(
-        [sys.executable, "-m", "autograder", str(path), "--sandbox", "fallback"],
+        [
+            sys.executable,
+            "-m",
+            "autograder",
+            str(path),
+            "--sandbox",
+            "fallback",
+            "--feedback",
+            "full",
+        ],
         capture_output=True,
         text=True,
         timeout=300,
