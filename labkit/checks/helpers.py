@@ -6,7 +6,8 @@ module, on :mod:`labkit.checks.fixtures` (the stored cases) and on
 
 - the types every check module names: :data:`Fn`, :data:`FloatArray`, :data:`IntArray`;
 - texts for reports: :class:`Text` (a value shown verbatim), :func:`crash` (an exception as
-  ``"ValueError: message"``), :func:`angle_text` (``-pi/2`` rather than ``-1.5708``);
+  ``"ValueError: message"``), :func:`angle_text` (``-pi/2`` rather than ``-1.5708``),
+  :func:`cell_differences` (the cells where two maps differ, rather than two cut arrays);
 - calling the student's function: :func:`quiet_call` (numpy's warnings silenced),
   :func:`strict_call` (numpy's warnings raised), :func:`call_or_hint` (a crash on an input
   of an unusual type or shape, explained);
@@ -44,6 +45,7 @@ __all__ = [
     "angle_text",
     "as_float_array",
     "call_or_hint",
+    "cell_differences",
     "crash",
     "expect_array",
     "quiet_call",
@@ -129,6 +131,51 @@ def angle_text(v: float, denominators: tuple[int, ...] = (1, 2, 3, 4, 6, 8, 12))
 
 
 # ---------------------------------------------------------------- calling the student's code
+def cell_differences(
+    expected: FloatArray, got: FloatArray, atol: float, most: int = 6
+) -> tuple[Text, Text]:
+    """The cells where two maps of the same shape differ, as a report's expected and got lines.
+
+    Parameters
+    ----------
+    expected, got : ndarray of float, shape (height, width)
+        Maps indexed ``[iy, ix]``.
+    atol : float
+        Values within ``atol`` of each other are equal (nan differs from everything).
+    most : int
+        The number of differing cells shown, in row-major order; the count says how many differ.
+
+    Returns
+    -------
+    expected, got : Text
+        ``"cell [ix=3, iy=3]: 2.197; [4, 3]: 0"`` and the same cells' values in ``got``,
+        followed by ``"(2 of 49 cells differ)"``.
+
+    Examples
+    --------
+    >>> want = np.zeros((2, 3))
+    >>> got = want.copy()
+    >>> got[1, 2], got[0, 1] = 2.1972, -0.4055
+    >>> for line in cell_differences(want, got, 1e-9):
+    ...     print(line)
+    cell [ix=1, iy=0]: 0; [2, 1]: 0
+    cell [ix=1, iy=0]: -0.4055; [2, 1]: 2.197 (2 of 6 cells differ)
+    """
+    differ = ~np.isclose(got, expected, rtol=0.0, atol=atol)
+    cells = np.argwhere(differ)[:most]
+
+    def values(m: FloatArray) -> str:
+        parts = [f"{m[iy, ix]:.4g}" for iy, ix in cells]
+        text = "; ".join(
+            (f"cell [ix={ix}, iy={iy}]: " if k == 0 else f"[{ix}, {iy}]: ") + v
+            for k, ((iy, ix), v) in enumerate(zip(cells, parts, strict=True))
+        )
+        return text + ("; ..." if int(differ.sum()) > most else "")
+
+    count = f" ({int(differ.sum())} of {differ.size} cells differ)"
+    return Text(values(expected)), Text(values(got) + count)
+
+
 def quiet_call(fn: Fn, *args: Any, ignore: type[Warning] = Warning) -> Any:
     """``fn(*args)`` with numpy's floating-point warnings silenced: the check explains them.
 

@@ -7,6 +7,9 @@
   (the message names the argument), :func:`expect_some_value_error` and :func:`expect_rejection`
   (any ValueError will do). The three word their feedback as the notebooks always have (the
   reports stay as they were); a common wording would be a change of this one module.
+  :func:`expect_refusals` runs a list of bad calls (:data:`Refusal`, built with
+  :func:`refusal`) through the first or the last, and ends the hint with what the stub's
+  docstring promises under Raises.
 
 Each raises :class:`~labkit.checks.core.Mismatch`, which the runner turns into the input /
 expected / got / hint lines of a report.
@@ -25,7 +28,7 @@ no error, it returned 0.0
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,14 +40,17 @@ from labkit.checks.helpers import Fn, Text, crash, quiet_call
 __all__ = [
     "RNG_DIFFERENT_HINT",
     "RNG_SAME_HINT",
+    "Refusal",
     "Returned",
     "SeededRuns",
     "call_on_bad_input",
+    "expect_refusals",
     "expect_rejection",
     "expect_some_value_error",
     "expect_unchanged",
     "expect_uses_rng",
     "expect_value_error",
+    "refusal",
     "same_result",
     "seeded_runs",
 ]
@@ -401,3 +407,103 @@ def _refused(
         raise Mismatch(shown, Text("ValueError"), crash(outcome), hints[0])
     got = outcome.value if returned_shown else Text("no error")
     raise Mismatch(shown, Text("ValueError"), got, hints[1])
+
+
+Refusal = tuple[str, tuple[Any, ...], str]
+"""One bad call a check expects refused: ``(the call as the report shows it, its arguments,
+the argument the message must name)``; the name is ``""`` where any ValueError will do."""
+
+
+def refusal(argument: str, call: dict[str, Any], **bad: Any) -> Refusal:
+    """One bad call for :func:`expect_refusals`: ``call`` with the values of ``bad`` instead.
+
+    Parameters
+    ----------
+    argument : str
+        The argument the error message must name, or ``""`` (any ValueError will do).
+    call : dict of str to Any
+        A good call: each argument's name and value, in the function's order. The values are
+        passed as they are (a fresh copy of each numpy array).
+    **bad
+        The arguments to replace, by name.
+
+    Returns
+    -------
+    Refusal
+        Shown as ``name=value, ...``: arrays of up to 12 numbers as lists, larger ones by
+        their shape, a generator as ``rng``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> good = {"points": np.zeros((2, 2)), "resolution": 0.5}
+    >>> shown, args, argument = refusal("resolution", good, resolution=-1.0)
+    >>> shown, argument
+    ('points=[[0.0, 0.0], [0.0, 0.0]], resolution=-1.0', 'resolution')
+    """
+    values = {**call, **bad}
+    shown = ", ".join(f"{name}={_value_text(v)}" for name, v in values.items())
+    args = tuple(v.copy() if isinstance(v, np.ndarray) else v for v in values.values())
+    return shown, args, argument
+
+
+def _value_text(value: Any) -> str:
+    """An argument's value as a bad call's report shows it."""
+    if isinstance(value, np.random.Generator):
+        return "rng"
+    if isinstance(value, np.ndarray):
+        return repr(value.tolist()) if value.size <= 12 else f"<array of shape {value.shape}>"
+    return repr(value)
+
+
+def expect_refusals(
+    fn: Fn, calls: Sequence[Refusal], promise: str, *, ignore: type[Warning] = Warning
+) -> None:
+    """A Mismatch at the first of ``calls`` that ``fn`` does not refuse with a ValueError.
+
+    A call that names an argument is checked with :func:`expect_value_error` (the message must
+    name it), the others with :func:`expect_rejection` (any message will do). The hint of a
+    failure ends with ``promise``: what the stub's docstring promises under Raises, so that the
+    student reads the contract the grade holds the function to.
+
+    Parameters
+    ----------
+    fn : callable
+    calls : sequence of Refusal
+        The bad calls, each ``(shown, args, argument)``, in the order they are tried.
+    promise : str
+        The stub's Raises section in a few words: ``"ValueError naming the argument, for a
+        bad resolution"``.
+    ignore : type of Warning
+        The warnings to silence, as for :func:`quiet_call`.
+
+    Raises
+    ------
+    Mismatch
+        For the first call that returns, raises another exception or (where an argument is
+        named) raises a ValueError that does not name it.
+
+    Examples
+    --------
+    >>> def scale(x, factor):
+    ...     if factor <= 0:
+    ...         raise ValueError("bad input")
+    ...     return x * factor
+    >>> calls = [("x=2, factor=-1", (2.0, -1.0), "factor"), ("x=2, factor=0", (2.0, 0.0), "")]
+    >>> try:
+    ...     expect_refusals(scale, calls, "ValueError naming factor if factor <= 0")
+    ... except Mismatch as m:
+    ...     print(m.input, "|", m.got)
+    ...     print(m.hint.split(" (")[-1])
+    x=2, factor=-1 | ValueError: bad input
+    the docstring promises, under Raises: ValueError naming factor if factor <= 0)
+    """
+    for shown, args, argument in calls:
+        try:
+            if argument:
+                expect_value_error(fn, args, Text(shown), argument)
+            else:
+                expect_rejection(fn, args, Text(shown), "bad input", ignore=ignore)
+        except Mismatch as m:
+            hint = f"{m.hint} (the docstring promises, under Raises: {promise})"
+            raise Mismatch(m.input, m.expected, m.got, hint) from None

@@ -2,10 +2,13 @@
 
 Stored segments (rows, shallow lines, corners, borders) and properties on 100 random segments,
 checked against an independent segment-square intersection test (:func:`_touches`). The random
-segments and the cells of their ends are stored in the derived fixture.
+segments and the cells of their ends are stored in the derived fixture. Bad input raises a
+ValueError naming the argument, as the stub's docstring promises.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +17,7 @@ from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import derived_case, stored_floats
 from labkit.checks.grids_and_bresenham.cases import fixture_case, int_cells, name_mistake
 from labkit.checks.helpers import Fn, IntArray, Text, returned_none
+from labkit.checks.recurring import expect_refusals, refusal
 
 RANDOM_ORIGIN, RANDOM_RESOLUTION = np.array([-1.3, 0.4]), 0.37
 """The grid of the 100 random segments (drawn uniformly in [-4, 4]^2 with seed 104)."""
@@ -166,3 +170,32 @@ def check_trav_properties(fn: Fn) -> None:
                     got,
                     f"cell {cell.tolist()} does not touch the segment. " + TRAVERSAL_RULE,
                 )
+
+
+TRAV_RAISES = (
+    "ValueError naming the argument, for non-finite or wrongly shaped points or a bad resolution"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "grid_traversal",
+    "bad input raises ValueError naming the argument: resolution -0.25 or nan, a start of "
+    "shape (1,), an end or an origin that is not finite",
+)
+def check_trav_bad_input(fn: Fn) -> None:
+    """A bad resolution, a point of the wrong shape, non-finite points."""
+    good = {
+        "start": np.array([0.3, 1.2]),
+        "end": np.array([-1.4, 2.6]),
+        "origin": np.array([-2.0, 0.5]),
+        "resolution": 0.5,
+    }
+    calls = [
+        refusal("resolution", good, resolution=-0.25),
+        refusal("resolution", good, resolution=math.nan),
+        refusal("start", good, start=np.array([0.3])),
+        refusal("end", good, end=np.array([-1.4, math.nan])),
+        refusal("origin", good, origin=np.array([-math.inf, 0.5])),
+    ]
+    expect_refusals(fn, calls, TRAV_RAISES)

@@ -6,10 +6,11 @@ The samplers ``sample_motion_velocity`` and ``sample_motion_odometry`` are check
 seeds and generous tolerances: noiseless cases (all alphas zero) against hand-computed poses,
 the use of ``rng``, where each alpha puts its noise (one alpha at a time, spreads worked out by
 hand from the tables of Probabilistic Robotics), noise growing with speed, backward motion and
-the sample mean. Each failure names the likely mistake: the seed lab's x += d sin(theta) frame
-mix-up, a division by omega = 0, a heading not wrapped, degrees, the seed's ``abs(dist)``, a
-noise generator re-created on every call, global ``np.random``, standard deviations that are not
-built from squares, alphas used as standard deviations. Nothing here uses the hidden solutions.
+the sample mean. All three refuse bad input with the ValueError their docstrings promise. Each
+failure names the likely mistake: the seed lab's x += d sin(theta) frame mix-up, a division by
+omega = 0, a heading not wrapped, degrees, the seed's ``abs(dist)``, a noise generator
+re-created on every call, global ``np.random``, standard deviations that are not built from
+squares, alphas used as standard deviations. Nothing here uses the hidden solutions.
 
 Every expected value below is worked out by hand in its comment (``R = 2 / pi`` is the radius
 of a quarter circle driven at 1 m/s and pi/2 rad/s); ``tests/checks/test_motion_checks.py``
@@ -44,6 +45,7 @@ from labkit.checks.motion_models.common import N_SAMPLES, SEED
 from labkit.checks.motion_models.odometry_sampler import (
     SMO_ALPHA_CASES,
     check_smo_backward,
+    check_smo_bad_input,
     check_smo_each_alpha,
     check_smo_mean,
     check_smo_reverse_no_rotation_noise,
@@ -60,11 +62,13 @@ from labkit.checks.motion_models.velocity import (
     check_quarter_circle,
     check_straight,
     check_tiny_omega,
+    check_vm_bad_input,
     check_vm_no_side_effect,
     check_wrapped,
 )
 from labkit.checks.motion_models.velocity_sampler import (
     SMV_ALPHA_CASES,
+    check_smv_bad_input,
     check_smv_each_alpha,
     check_smv_mean,
     check_smv_noiseless,
@@ -83,6 +87,7 @@ __all__ = [
     "check_many_poses",
     "check_quarter_circle",
     "check_smo_backward",
+    "check_smo_bad_input",
     "check_smo_each_alpha",
     "check_smo_mean",
     "check_smo_reverse_no_rotation_noise",
@@ -91,6 +96,7 @@ __all__ = [
     "check_smo_straight",
     "check_smo_turn",
     "check_smo_turned_frame",
+    "check_smv_bad_input",
     "check_smv_each_alpha",
     "check_smv_mean",
     "check_smv_noiseless",
@@ -100,6 +106,7 @@ __all__ = [
     "check_smv_wrapped",
     "check_straight",
     "check_tiny_omega",
+    "check_vm_bad_input",
     "check_vm_no_side_effect",
     "check_wrapped",
     "spreads",

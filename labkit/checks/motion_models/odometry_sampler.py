@@ -1,4 +1,4 @@
-"""Public checks of ``sample_motion_odometry`` (notebook 03), table 5.6 of the book."""
+"""Public checks of ``sample_motion_odometry`` (notebook 03), table 5.6 of the book; bad input."""
 
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ from labkit.checks.motion_models.sampling import (
     expect_spread,
     spreads,
 )
+from labkit.checks.recurring import expect_refusals, refusal
 
 
 def _smo_text(pose: str, prev: Any, now: Any, alphas: tuple[float, ...]) -> Text:
@@ -263,3 +264,37 @@ def check_smo_mean(fn: Fn) -> None:
     # the bearing's std is about 0.04 rad: the mean's standard error 7e-4, its bias
     # trans (1 - cos) ~ 9e-4 m
     expect_mean(shown, got, np.array([1.0, 3.0, PI / 2]), 0.005)
+
+
+SMO_RAISES = (
+    "ValueError naming the argument: an empty particle set, a pose that is not finite or of the "
+    "wrong shape, alphas that are not four numbers >= 0"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "sample_motion_odometry",
+    "bad input raises ValueError naming the argument: no particles ([]), poses of shape (2, 4), "
+    "a particle with -inf, odom_prev of shape (4,), odom_now with inf, five alphas, a negative "
+    "alpha3",
+)
+def check_smo_bad_input(fn: Fn) -> None:
+    """The errors of the docstring; the message names the argument."""
+    good = {
+        "poses": np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 2.0]]),
+        "odom_prev": np.array([1.0, -2.0, 0.1]),
+        "odom_now": np.array([1.3, -1.9, 0.4]),
+        "alphas": (0.05, 0.02, 0.03, 0.01),
+        "rng": np.random.default_rng(SEED),
+    }
+    calls = [
+        refusal("poses", good, poses=np.array([])),
+        refusal("poses", good, poses=np.zeros((2, 4))),
+        refusal("poses", good, poses=np.array([[0.0, -math.inf, 0.0], [1.0, 1.0, 1.0]])),
+        refusal("odom_prev", good, odom_prev=np.array([1.0, -2.0, 0.1, 0.0])),
+        refusal("odom_now", good, odom_now=np.array([1.3, math.inf, 0.4])),
+        refusal("alphas", good, alphas=(0.05, 0.02, 0.03, 0.01, 0.01)),
+        refusal("alphas", good, alphas=(0.05, 0.02, -0.03, 0.01)),
+    ]
+    expect_refusals(fn, calls, SMO_RAISES)

@@ -1,4 +1,4 @@
-"""Public checks of ``velocity_motion`` (notebook 03): straight, arcs, wrapping, backwards."""
+"""Public checks of ``velocity_motion`` (notebook 03): straight, arcs, wrapping, bad input."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from labkit.checks.motion_models.common import (
     pose_text,
     same_pose,
 )
-from labkit.checks.recurring import expect_unchanged
+from labkit.checks.recurring import expect_refusals, expect_unchanged, refusal
 
 
 def _vm(fn: Fn, pose: list[Any], v: float, omega: float, dt: float, expected: FloatArray, **kw):
@@ -185,3 +185,32 @@ def check_vm_no_side_effect(fn: Fn) -> None:
     expect_unchanged(
         before, poses, before, "the input", got=f"it became {poses}", hint=IN_PLACE_HINT
     )
+
+
+VM_RAISES = (
+    "ValueError if poses does not have shape (3,) or (N, 3), or anything is not finite, or dt < 0"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "velocity_motion",
+    "bad input raises ValueError: poses of shape (2, 4), a pose with inf, v = inf, omega = nan, "
+    "dt = -0.1",
+)
+def check_vm_bad_input(fn: Fn) -> None:
+    """A wrong shape, non-finite numbers, a negative duration (any message will do)."""
+    good = {
+        "poses": np.array([[1.0, -0.5, 0.2], [0.0, 2.0, -1.0]]),
+        "v": 0.3,
+        "omega": 0.2,
+        "dt": 0.5,
+    }
+    calls = [
+        refusal("", good, poses=np.zeros((2, 4))),
+        refusal("", good, poses=np.array([1.0, -math.inf, 0.2])),
+        refusal("", good, v=math.inf),
+        refusal("", good, omega=math.nan),
+        refusal("", good, dt=-0.1),
+    ]
+    expect_refusals(fn, calls, VM_RAISES)

@@ -1,4 +1,4 @@
-"""Public checks of ``sample_motion_velocity`` (notebook 03), table 5.3 of the book."""
+"""Public checks of ``sample_motion_velocity`` (notebook 03), table 5.3 of the book; bad input."""
 
 from __future__ import annotations
 
@@ -34,6 +34,7 @@ from labkit.checks.motion_models.sampling import (
     expect_sampler_shapes,
     expect_spread,
 )
+from labkit.checks.recurring import expect_refusals, refusal
 
 
 def _smv_text(pose: str, v: float, omega: float, dt: float, alphas: tuple[float, ...]) -> Text:
@@ -214,3 +215,36 @@ def check_smv_wrapped(fn: Fn) -> None:
     if not np.all((th >= -PI) & (th < PI)):
         bad = th[(th < -PI) | (th >= PI)]
         raise Mismatch(shown, Text("headings in [-pi, pi)"), bad[:5], WRAP_HINT)
+
+
+SMV_RAISES = (
+    "ValueError on an empty particle set, non-finite inputs, dt < 0 or alphas that are not six "
+    "numbers >= 0"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "sample_motion_velocity",
+    "bad input raises ValueError: no particles ([]), a particle with nan, omega = -inf, "
+    "dt = -2, seven alphas, a negative alpha4",
+)
+def check_smv_bad_input(fn: Fn) -> None:
+    """The errors of the docstring (any message will do)."""
+    good = {
+        "poses": np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 2.0]]),
+        "v": 0.3,
+        "omega": 0.2,
+        "dt": 0.5,
+        "alphas": (0.05, 0.01, 0.02, 0.05, 0.01, 0.01),
+        "rng": np.random.default_rng(SEED),
+    }
+    calls = [
+        refusal("", good, poses=np.array([])),
+        refusal("", good, poses=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, math.nan]])),
+        refusal("", good, omega=-math.inf),
+        refusal("", good, dt=-2.0),
+        refusal("", good, alphas=(0.05, 0.01, 0.02, 0.05, 0.01, 0.01, 0.01)),
+        refusal("", good, alphas=(0.05, 0.01, 0.02, -0.01, 0.01, 0.01)),
+    ]
+    expect_refusals(fn, calls, SMV_RAISES)

@@ -2,7 +2,8 @@
 
 The expected maps, and the maps of typical mistakes that the hints name, are stored per case
 and beam stride (:meth:`~labkit.checks.occupancy_mapping.cases.LogCase.expected`,
-:meth:`~labkit.checks.occupancy_mapping.cases.LogCase.variants`).
+:meth:`~labkit.checks.occupancy_mapping.cases.LogCase.variants`). A map with wrong values is
+reported by the cells that differ (:func:`~labkit.checks.helpers.cell_differences`).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
-from labkit.checks.helpers import FloatArray, Fn, Text, crash, returned_none
+from labkit.checks.helpers import FloatArray, Fn, Text, cell_differences, crash, returned_none
 from labkit.checks.occupancy_mapping.cases import ATOL, LogCase, beam_strides, log_case
 from labkit.checks.recurring import expect_some_value_error, expect_value_error
 from labkit.world.log import RunLog
@@ -54,7 +55,10 @@ def _build(fn: Fn, case: LogCase, stride: int | None = None) -> FloatArray:
     except ValueError as exc:
         if stride and stride > 1:
             raise Mismatch(
-                case.shown(stride), expected, crash(exc), BUILD_HINTS["geometry_not_adjusted"]
+                case.shown(stride),
+                Text(f"a log-odds map of shape {expected.shape}"),
+                crash(exc),
+                BUILD_HINTS["geometry_not_adjusted"],
             ) from None
         raise
     shown = case.shown(stride)
@@ -67,7 +71,8 @@ def _build(fn: Fn, case: LogCase, stride: int | None = None) -> FloatArray:
             f"return the log-odds map, a numpy array of shape {expected.shape} (height, width)",
         )
     if not np.allclose(got, expected, rtol=0, atol=ATOL):
-        raise Mismatch(shown, expected, got, _build_hint(case, got, stride or 1))
+        want, found = cell_differences(expected, got, ATOL)
+        raise Mismatch(shown, want, found, _build_hint(case, got, stride or 1))
     return got
 
 
@@ -106,11 +111,19 @@ def check_build_sequence(fn: Fn) -> None:
     _build(fn, log_case("sequence"))
 
 
-@public_check("build_map", "beam_stride 2 keeps beams 0 and 2 of 4; beam_stride 3 beams 0 and 3")
+STRIDES = beam_strides("stride")
+"""The strides of the stride case, 1, 2, 3 and 5 over its 4 beams (as its check's title says)."""
+
+
+@public_check(
+    "build_map",
+    "beam_stride 1, 2, 3 and 5 on 4 beams: stride s keeps beams 0, s, 2s, ... (2: beams 0 and 2; "
+    "3: 0 and 3; 5: 0 alone), each in its own direction",
+)
 def check_build_stride(fn: Fn) -> None:
     """The strided geometry: kept beams keep their directions."""
     case = log_case("stride")
-    for stride in beam_strides("stride"):  # 1, 2, 3, 5
+    for stride in STRIDES:
         _build(fn, case, stride)
 
 

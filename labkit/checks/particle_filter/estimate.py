@@ -5,6 +5,7 @@ The fixed cases are :data:`POSE_CASES`; their poses are stored in the derived fi
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,7 @@ from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import FloatArray, Fn, Text
 from labkit.checks.particle_filter.common import PI, as_floats, expect_shape, quiet, stored
-from labkit.checks.recurring import expect_unchanged
+from labkit.checks.recurring import expect_refusals, expect_unchanged, refusal
 
 _THREE = np.array([[0.0, 0.0, 0.1], [2.0, 0.0, 0.1], [0.0, 4.0, 0.1]])
 POSE_CASES = {
@@ -114,3 +115,32 @@ def check_pose_inputs(fn: Fn) -> None:
     quiet(fn, p_in, w_in)
     expect_unchanged(particles, p_in, shown, "particles")
     expect_unchanged(w, w_in, shown, "weights")
+
+
+POSE_RAISES = (
+    "ValueError on an empty or malformed particle set, weights of another length, or invalid "
+    "weights (empty, non-finite, negative, all zero)"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "estimate_pose",
+    "bad input raises ValueError: no particles ([]), particles of shape (2, 4), a particle with "
+    "inf, 3 weights for 2 particles, a negative weight, weights all zero",
+)
+def check_pose_bad_input(fn: Fn) -> None:
+    """The errors of the docstring (any message will do)."""
+    good = {
+        "particles": np.array([[0.0, 1.0, 0.5], [0.2, 1.1, 0.4]]),
+        "weights": np.array([0.7, 0.3]),
+    }
+    calls = [
+        refusal("", good, particles=np.array([]), weights=np.array([])),
+        refusal("", good, particles=np.zeros((2, 4))),
+        refusal("", good, particles=np.array([[0.0, 1.0, math.inf], [0.2, 1.1, 0.4]])),
+        refusal("", good, weights=np.full(3, 1 / 3)),
+        refusal("", good, weights=np.array([1.2, -0.2])),
+        refusal("", good, weights=np.zeros(2)),
+    ]
+    expect_refusals(fn, calls, POSE_RAISES, ignore=RuntimeWarning)

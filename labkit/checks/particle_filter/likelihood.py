@@ -7,6 +7,7 @@ missing factor 1/2, standard deviations for variances, a component ignored.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import FloatArray, Fn, Text
 from labkit.checks.particle_filter.common import as_floats, expect_shape, quiet, stored
-from labkit.checks.recurring import expect_unchanged
+from labkit.checks.recurring import expect_refusals, expect_unchanged, refusal
 
 SEED_WEIGHT_HINT = (
     "that is the seed lab's weight 1 / (|dyaw| + d): it is not a likelihood (no probability "
@@ -228,3 +229,36 @@ def check_ips_shape_and_inputs(fn: Fn) -> None:
     quiet(fn, p_in, ips_in, SIGMA_XY, SIGMA_YAW)
     expect_unchanged(particles, p_in, shown, "particles")
     expect_unchanged(ips, ips_in, shown, "ips_pose")
+
+
+IPS_RAISES = (
+    "ValueError naming the argument: particles not (N, 3) or empty or non-finite, a reading not "
+    "(3,) or non-finite, a sigma that is not a finite number > 0"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "ips_likelihood",
+    "bad input raises ValueError naming the argument: particles of shape (4, 2), no particles "
+    "([]), a particle with inf, ips_pose of shape (4,) or with nan, sigma_xy = -0.4, "
+    "sigma_yaw = 0",
+)
+def check_ips_bad_input(fn: Fn) -> None:
+    """The errors of the docstring; the message names the argument."""
+    good = {
+        "particles": np.array([[0.0, 0.0, 0.0], [1.0, -0.5, 1.5], [0.4, -1.1, 2.2]]),
+        "ips_pose": np.array([0.5, -1.0, 2.0]),
+        "sigma_xy": 0.4,
+        "sigma_yaw": 0.1,
+    }
+    calls = [
+        refusal("particles", good, particles=np.zeros((4, 2))),
+        refusal("particles", good, particles=np.array([])),
+        refusal("particles", good, particles=np.array([[0.0, 0.0, 0.0], [math.inf, 1.0, 0.0]])),
+        refusal("ips_pose", good, ips_pose=np.array([0.5, -1.0, 2.0, 1.0])),
+        refusal("ips_pose", good, ips_pose=np.array([0.5, -1.0, math.nan])),
+        refusal("sigma_xy", good, sigma_xy=-0.4),
+        refusal("sigma_yaw", good, sigma_yaw=0.0),
+    ]
+    expect_refusals(fn, calls, IPS_RAISES)

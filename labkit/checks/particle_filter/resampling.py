@@ -2,7 +2,10 @@
 
 Both return indices: :func:`_indices` validates them (and names weights returned instead, floats,
 an off-by-one); the statistical checks pool the counts of many seeded calls (chi-square, the
-multinomial's variance, the floor/ceil bounds of systematic resampling, its mean).
+multinomial's variance, the floor/ceil bounds of systematic resampling, its mean) or, for the
+wheel's random start, the first draws of many calls with equal weights. The wheel's checks
+accept every faithful wheel: the notebook's walk, Thrun's loop from a random particle,
+``rng.choice``; they do not look at the order of the indices.
 """
 
 from __future__ import annotations
@@ -149,8 +152,16 @@ def _bad_weights_check(fn: Fn) -> None:
 
 
 WHEEL_WEIGHTS = np.array([0.5, 0.2, 0.1, 0.1, 0.05, 0.05])
-"""Weights of the wheel's distribution checks (largest weight 1/2: with it the resampling wheel,
-beta += uniform(0, 2 max w), draws exactly independent, exactly multinomial indices)."""
+"""Weights of the wheel's distribution checks. The largest is 1/2: with it Thrun's loop (steps
+``beta += uniform(0, 2 max w)``), which the checks accept besides the notebook's walk, draws
+exactly independent, exactly multinomial indices too."""
+WHEEL_RULE = (
+    "particle i owns the arc [c_(i-1), c_i) of the wheel, c the cumulative normalised weights; "
+    "the walk starts at a uniformly random position u (a position, not a particle index) and "
+    "stops at the N pointers p_k = (u + g_1 + ... + g_k) mod 1, the gaps g_j = E_j / (E_1 + "
+    "... + E_(N+1)) of N + 1 standard exponentials; draw k is the particle whose arc holds p_k"
+)
+"""The wheel as notebook 04's stub docstring defines it, for the hints."""
 
 
 @public_check("resampling_wheel", "returns N integer indices in [0, N), one per draw")
@@ -189,9 +200,7 @@ def check_wheel_distribution(fn: Fn) -> None:
             )
         else:
             hint = (
-                f"the counts do not follow the weights (chi-square p = {pvalue:.2g}): on the "
-                "wheel, beta grows by uniform(0, 2 max(w)) per draw and walks on while beta > "
-                "w[index], subtracting w[index] and moving to the next index"
+                f"the counts do not follow the weights (chi-square p = {pvalue:.2g}): {WHEEL_RULE}"
             )
         raise Mismatch(
             Text(f"weights={w.tolist()}, {calls} calls"),
@@ -234,6 +243,42 @@ def _rng_check(fn: Fn) -> None:
     """Seeds 7, 7 and 8 on 30 random weights."""
     w = np.random.default_rng(6).dirichlet(np.ones(30))
     expect_uses_rng(lambda rng: quiet(fn, w.copy(), rng), Text(f"weights={_w_text(w)}"))
+
+
+START_N, START_CALLS, START_SEED = 8, 240, 4000
+"""The random-start check: 8 equal weights, the first draws of 240 calls (seeds 4000, ...)."""
+START_HINT = (
+    "with equal weights every particle is as likely as any other to be drawn first: the start "
+    "is a uniformly random position on the wheel, not particle 0. The walk starts at a "
+    "uniformly random position u (a position, not a particle index: u = rng.random()), and "
+    "draw 1 is the particle whose arc holds p_1 = (u + g_1) mod 1 (in a loop that starts from "
+    "a particle: index = rng.integers(N), not 0)"
+)
+
+
+@public_check(
+    "resampling_wheel",
+    "the walk starts at a random position: with equal weights each particle is drawn first "
+    "about equally often (240 calls)",
+)
+def check_wheel_random_start(fn: Fn) -> None:
+    """The first draw of 240 calls with 8 equal weights, chi-square against the uniform law."""
+    n, calls = START_N, START_CALLS
+    w = np.full(n, 1.0 / n)
+    seeds = range(START_SEED, START_SEED + calls)
+    first = np.bincount([_indices(fn, w, s)[0] for s in seeds], minlength=n)
+    from scipy import stats  # here, not at the top: scipy.stats costs 0.5 s to import
+
+    pvalue = float(stats.chisquare(first).pvalue)
+    if pvalue < P_MIN:
+        top = int(np.argmax(first))
+        always = f"always particle {top}" if first[top] == calls else f"p = {pvalue:.2g}"
+        raise Mismatch(
+            Text(f"weights=[1/{n}] * {n}, {calls} calls, rng seeds {seeds[0]} to {seeds[-1]}"),
+            Text(f"each particle drawn first about {calls // n} times"),
+            Text(f"first draws per particle {first.tolist()} ({always})"),
+            START_HINT,
+        )
 
 
 @public_check("resampling_wheel", "draws from rng: the same seed gives the same indices")

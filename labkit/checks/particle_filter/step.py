@@ -16,7 +16,7 @@ from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import FloatArray, Fn, Text, returned_none
 from labkit.checks.particle_filter.common import as_floats, expect_shape, quiet, stored
-from labkit.checks.recurring import expect_unchanged, expect_uses_rng
+from labkit.checks.recurring import expect_refusals, expect_unchanged, expect_uses_rng, refusal
 from labkit.filtering import FilterParams
 
 STEP_PARTICLES = np.array(
@@ -279,3 +279,43 @@ def check_step_rng_and_inputs(fn: Fn) -> None:
             ("ips_pose", ips, z),
         ]:
             expect_unchanged(before, after, _step_shown(ips, params), name)
+
+
+STEP_RAISES = (
+    "ValueError naming the argument, on malformed or non-finite particles, odometry or reading, "
+    "invalid weights, weights of another length than the particles, or params that is not a "
+    "FilterParams"
+)
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "particle_filter_step",
+    "bad input raises ValueError naming the argument: a particle with nan, 3 weights for 4 "
+    "particles, weights all zero, odom_prev with inf, odom_now of shape (4,), ips_pose with "
+    "nan, params=None",
+)
+def check_step_bad_input(fn: Fn) -> None:
+    """The errors of the docstring, on four of the particles; the message names the argument."""
+    particles = STEP_PARTICLES[:4]
+    with_nan = particles.copy()
+    with_nan[2, 1] = math.nan
+    good = {
+        "particles": particles,
+        "weights": np.full(4, 0.25),
+        "odom_prev": ODOM_PREV,
+        "odom_now": ODOM_NOW,
+        "ips_pose": np.array([1.1, 1.0, 0.1]),
+        "params": FilterParams(),
+        "rng": np.random.default_rng(0),
+    }
+    calls = [
+        refusal("particles", good, particles=with_nan),
+        refusal("weights", good, weights=np.full(3, 1 / 3)),
+        refusal("weights", good, weights=np.zeros(4)),
+        refusal("odom_prev", good, odom_prev=np.array([math.inf, -1.0, 0.5])),
+        refusal("odom_now", good, odom_now=np.append(ODOM_NOW, 0.0)),
+        refusal("ips_pose", good, ips_pose=np.array([1.1, math.nan, 0.1])),
+        refusal("params", good, params=None),
+    ]
+    expect_refusals(fn, calls, STEP_RAISES)

@@ -15,7 +15,7 @@ from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
 from labkit.checks.helpers import FloatArray, Fn, Text, returned_none
 from labkit.checks.particle_filter.common import as_floats, expect_shape, quiet, stored
-from labkit.checks.recurring import expect_rejection, expect_unchanged
+from labkit.checks.recurring import expect_refusals, expect_rejection, expect_unchanged, refusal
 
 NORMALIZE_CASES = {
     "small": np.log([1.0, 2.0, 3.0, 4.0]),
@@ -204,3 +204,26 @@ def check_ess_inputs(fn: Fn) -> None:
     quiet(fn, w)
     expect_unchanged(before, w, Text(f"weights={before.tolist()}"), "weights")
     _ess_call(fn, "inputs")
+
+
+ESS_RAISES = "ValueError if the weights are empty, not 1-D, non-finite, negative or all zero"
+"""The stub's Raises section, in the hints of the bad-input check."""
+
+
+@public_check(
+    "effective_sample_size",
+    "bad input raises ValueError: no weights ([]), weights of shape (3, 1), a negative, a nan or "
+    "an infinite weight, seven zeros",
+)
+def check_ess_bad_input(fn: Fn) -> None:
+    """The errors of the docstring (any message will do)."""
+    good = {"weights": np.array([0.2, 0.3, 0.5])}
+    calls = [
+        refusal("", good, weights=np.array([])),
+        refusal("", good, weights=np.full((3, 1), 1 / 3)),
+        refusal("", good, weights=np.array([0.3, -0.2, 0.9])),
+        refusal("", good, weights=np.array([0.2, 0.3, math.nan, 0.5])),
+        refusal("", good, weights=np.array([2.0, math.inf])),
+        refusal("", good, weights=np.zeros(7)),
+    ]
+    expect_refusals(fn, calls, ESS_RAISES, ignore=RuntimeWarning)
