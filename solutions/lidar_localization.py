@@ -305,7 +305,11 @@ def _log_p_hit(d: FloatArray, params: MCLParams, z_max: float) -> FloatArray:
     return np.log(out, out=out)
 
 
-def _beam_log_p(
+_BLOCK: Final[int] = 1024
+"""Particles per block in :func:`_scan_sums`: ``(1024, M)`` arrays that stay in the cache."""
+
+
+def _scan_sums(
     p: FloatArray,
     bx: FloatArray,
     by: FloatArray,
@@ -314,51 +318,67 @@ def _beam_log_p(
     params: MCLParams,
     z_max: float,
 ) -> FloatArray:
-    """Per-beam log-likelihoods, shape (M, N): beam ``j`` (``bx, by``) of particle ``i``.
+    """``sum_j log p`` over the beams ``(bx_j, by_j)`` (robot frame) for every particle, (N,).
 
-    The end point ``(x + c bx - s by, y + s bx + c by)`` (``c, s``: cosine and sine of the
-    particle's heading) lies in cell ``floor((e - origin) / resolution)``, computed as
-    ``(x - origin_x) / res + c (bx / res) - s (by / res)`` (likewise y). Beam-major layout,
-    so that every operation runs along rows of N particles.
+    Particle ``i`` puts beam ``j``'s end point at ``(x + c bx - s by, y + s bx + c by)``
+    (``c, s``: cosine and sine of its heading), that is in cell coordinates
+    ``[c, -s, (x - origin_x) / res] . [bx / res, by / res, 1]`` (likewise y): for a block of
+    particles, one ``(block, 3) @ (3, M)`` matrix product per coordinate (BLAS, far faster than
+    the same sums as separate array operations), then the cells by truncation of the
+    clipped coordinates, the look-up and the sum over the beams (a matrix-vector product with
+    ones). Blocks of :data:`_BLOCK` particles, into arrays reused from block to block, so
+    that everything stays in the cache.
 
     Two ways to the same numbers, whichever is cheaper: when the map has fewer cells than there
-    are end points, :func:`_log_p_hit` of the whole field (with a border of ``max_dist`` cells
-    for end points off the map) and a look-up; else a look-up of the distances and
-    :func:`_log_p_hit` of those. Either way each value is ``_log_p_hit`` of the field's value
-    at the end point's cell (or of ``max_dist`` off the map), element by element the same.
+    are end points, :func:`_log_p_hit` of the whole field once (with a border of ``max_dist``
+    cells for end points off the map: coordinates are clipped onto the border) and a look-up
+    of log-likelihoods; else a look-up of distances (``max_dist`` off the map) and
+    :func:`_log_p_hit` of those. Either way each beam scores ``_log_p_hit`` of the field's
+    value in its end point's cell (of ``max_dist`` off the map), to rounding.
     """
+    n, m = p.shape[0], bx.shape[0]
     res = grid.resolution
     h, w = grid.shape
-    c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
-    bxr, byr = bx / res, by / res
-    fx = np.multiply.outer(bxr, c)
-    tmp = np.multiply.outer(byr, s)
-    fx -= tmp
-    fx += (p[:, 0] - grid.origin_x) / res
-    fy = np.multiply.outer(bxr, s, out=tmp)
-    fy += np.multiply.outer(byr, c)
-    fy += (p[:, 1] - grid.origin_y) / res
-    if h * w <= fx.size:  # tabulate the whole field, with a border for end points off the map
+    tabulate = h * w <= m * n
+    if tabulate:
         table = np.full((h + 2, w + 2), params.max_dist)
         table[1:-1, 1:-1] = field
-        table = _log_p_hit(table, params, z_max)
-        fx += 1.0  # cell ix of the map is column ix + 1 of the table; off the map: the border
-        np.clip(fx, 0.0, w + 1.0, out=fx)
-        fy += 1.0
-        np.clip(fy, 0.0, h + 1.0, out=fy)
-        flat = fy.astype(np.intp)  # >= 0: truncation is floor
-        flat *= w + 2
-        flat += fx.astype(np.intp)
-        return table.ravel().take(flat)
-    inside = (fx >= 0.0) & (fx < w) & (fy >= 0.0) & (fy < h)
-    fx *= inside  # off the map: cell (0, 0), overwritten below
-    fy *= inside
-    flat = fy.astype(np.intp)
-    flat *= w
-    flat += fx.astype(np.intp)
-    d = field.ravel().take(flat)
-    np.copyto(d, params.max_dist, where=~inside)
-    return _log_p_hit(d, params, z_max)
+        values = _log_p_hit(table, params, z_max).ravel()
+        shift, width = 1.0, w + 2  # cell ix of the map is column ix + 1 of the table
+    else:
+        values, shift, width = field.ravel(), 0.0, w
+    beams = np.stack([bx / res, by / res, np.ones(m)])  # (3, M)
+    c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+    to_x = np.column_stack([c, -s, (p[:, 0] - grid.origin_x) / res + shift])  # (N, 3)
+    to_y = np.column_stack([s, c, (p[:, 1] - grid.origin_y) / res + shift])
+    out = np.empty(n)
+    size = min(n, _BLOCK)
+    fx, fy, scores = (np.empty((size, m)) for _ in range(3))
+    ix, iy = (np.empty((size, m), dtype=np.intp) for _ in range(2))
+    ones = np.ones(m)
+    for lo in range(0, n, size):
+        k = min(size, n - lo)
+        block = slice(lo, lo + k)
+        x, y, z, jx, jy = fx[:k], fy[:k], scores[:k], ix[:k], iy[:k]
+        np.matmul(to_x[block], beams, out=x)  # cell coordinates of the end points
+        np.matmul(to_y[block], beams, out=y)
+        if tabulate:  # off the map: onto the border
+            np.clip(x, 0.0, w + 1.0, out=x)
+            np.clip(y, 0.0, h + 1.0, out=y)
+        else:
+            inside = (x >= 0.0) & (x < w) & (y >= 0.0) & (y < h)
+            x *= inside  # off the map: cell (0, 0), replaced below
+            y *= inside
+        np.copyto(jx, x, casting="unsafe")  # >= 0 here: truncation is floor
+        np.copyto(jy, y, casting="unsafe")
+        jy *= width
+        jy += jx
+        values.take(jy, out=z)
+        if not tabulate:
+            np.copyto(z, params.max_dist, where=~inside)
+            z[...] = _log_p_hit(z, params, z_max)
+        np.matmul(z, ones, out=out[block])
+    return out
 
 
 def scan_log_likelihood(
@@ -458,7 +478,7 @@ def scan_log_likelihood(
     bx, by = _beam_ends(r, geometry, mount, params.max_beams)
     if bx.size == 0:
         return np.zeros(p.shape[0], dtype=np.float64)
-    ll = _beam_log_p(p, bx, by, f, grid, params, geometry.range_max).sum(axis=0)
+    ll = _scan_sums(p, bx, by, f, grid, params, geometry.range_max)
     if params.likelihood_power != 1.0:
         ll *= params.likelihood_power
     return ll
