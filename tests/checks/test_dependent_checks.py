@@ -22,11 +22,21 @@ from labkit.checks import check, run_checks
 from labkit.checks.core import CheckReport, HelperNote
 from labkit.checks.dependencies import called_helpers, global_names
 from labkit.exercises import CATALOGUE, get_exercise
+from labkit.filtering import FilterParams
 
 STEP = """
 def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, params, rng):
+    if not isinstance(params, FilterParams):
+        raise ValueError(f"params must be a FilterParams, found {params!r}")
+    p, w = np.asarray(particles, dtype=float), np.asarray(weights, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or not np.isfinite(p).all():
+        raise ValueError(f"particles must be finite poses (N, 3), found shape {p.shape}")
+    if w.shape != (len(p),) or not np.isfinite(w).all() or w.min() < 0 or w.sum() <= 0:
+        raise ValueError(f"weights must be one per particle, >= 0, not all 0: {w}")
+    for name, o in (("odom_prev", odom_prev), ("odom_now", odom_now), ("ips_pose", ips_pose)):
+        if o is not None and (np.shape(o) != (3,) or not np.isfinite(o).all()):
+            raise ValueError(f"{name} must be a finite pose (3,), found {o}")
     moved = sample_motion_odometry(particles, odom_prev, odom_now, params.alphas, rng)
-    w = np.asarray(weights, dtype=float)
     w = w / w.sum()
     if ips_pose is None:
         return moved, w
@@ -63,7 +73,12 @@ def build_map(log, grid, params, beam_stride=1):
 
 def namespace(source: str, **names: Any) -> dict[str, Any]:
     """A notebook's namespace: ``names`` (earlier cells), then ``source`` run in it."""
-    ns: dict[str, Any] = {"np": np, "dataclasses": dataclasses, **names}
+    ns: dict[str, Any] = {
+        "np": np,
+        "dataclasses": dataclasses,
+        "FilterParams": FilterParams,
+        **names,
+    }
     exec(compile(textwrap.dedent(source), "<notebook cell>", "exec"), ns)
     return ns
 
@@ -125,7 +140,7 @@ def test_right_helpers_add_nothing() -> None:
     ns = filter_namespace()
     report = run_checks(ns["particle_filter_step"])
     assert report.passed and report.helpers == []
-    assert str(report).startswith("particle_filter_step: 5 of 5 checks pass. Well done!")
+    assert str(report).startswith("particle_filter_step: 6 of 6 checks pass. Well done!")
 
 
 def test_a_wrong_helper_that_is_not_called_is_not_blamed() -> None:

@@ -18,6 +18,7 @@ from scipy.special import logsumexp
 import solutions.particle_filter as ref
 from labkit.checks.core import CheckReport, registered, run_checks
 from labkit.exercises import exercises_in
+from labkit.filtering import FilterParams
 from solutions.motion_models import sample_motion_odometry
 
 NAMES = [e.name for e in exercises_in("04_particle_filter")]
@@ -53,7 +54,25 @@ def init_separate(n, bounds, rng):
     return np.column_stack([x, y, rng.uniform(-np.pi, np.pi, n)])
 
 
+def careful_particles(particles):
+    """The particle checks a careful student writes: a ValueError naming ``particles``."""
+    p = np.asarray(particles, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.isfinite(p).all():
+        raise ValueError(f"particles must be a non-empty finite (N, 3) array, found {p.shape}")
+    return p
+
+
+def careful_pose(name, pose):
+    if np.shape(pose) != (3,) or not np.isfinite(pose).all():
+        raise ValueError(f"{name} must be a finite pose (x, y, yaw), found {pose!r}")
+
+
 def ips_loop(particles, ips_pose, sigma_xy, sigma_yaw):
+    careful_particles(particles)
+    careful_pose("ips_pose", ips_pose)
+    for name, sigma in (("sigma_xy", sigma_xy), ("sigma_yaw", sigma_yaw)):
+        if not (math.isfinite(sigma) and sigma > 0):
+            raise ValueError(f"{name} must be a finite number > 0, found {sigma!r}")
     out = []
     for x, y, yaw in particles:
         d = math.remainder(yaw - ips_pose[2], TAU)
@@ -71,12 +90,19 @@ def normalize_scipy(log_weights):
 
 def ess_ratio(weights):
     w = np.asarray(weights, dtype=float)
+    _validate(w)
+    return float(w.sum() ** 2 / np.sum(w * w))
+
+
+def ess_unchecked(weights):
+    w = np.asarray(weights, dtype=float)
     return float(w.sum() ** 2 / np.sum(w * w))
 
 
 def _validate(w):
     w = np.asarray(w, dtype=float)
-    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+    bad = w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w))
+    if bad or np.any(w < 0) or w.sum() <= 0:
         raise ValueError(f"weights must be finite, >= 0, with a positive sum, found {w}")
     return w / w.sum()
 
@@ -100,6 +126,17 @@ def wheel_choice(weights, rng):
     return rng.choice(len(w), size=len(w), p=w)
 
 
+def wheel_gaps(weights, rng, start=True):
+    """The notebook's walk written out: a uniform start u, then the gaps of N + 1 exponentials."""
+    w = _validate(weights)
+    n = len(w)
+    u = rng.random() if start else 0.0
+    e = rng.standard_exponential(n + 1)
+    pointers = (u + np.cumsum(e)[:n] / e.sum()) % 1.0
+    c = np.cumsum(w)
+    return np.minimum(np.searchsorted(c, pointers, side="right"), n - 1)
+
+
 def lv_loop(weights, rng):
     w = _validate(weights)
     n = len(w)
@@ -115,6 +152,9 @@ def lv_loop(weights, rng):
 
 
 def pose_loop(particles, weights):
+    p, w = careful_particles(particles), _validate(weights)
+    if len(w) != len(p):
+        raise ValueError(f"weights must be one per particle: {len(p)} particles, {len(w)} weights")
     sx = sy = ss = sc = total = 0.0
     for (x, y, yaw), w in zip(particles, weights, strict=True):
         sx, sy, total = sx + w * x, sy + w * y, total + w
@@ -132,10 +172,20 @@ def make_step(
     in_place: bool = False,
     global_rng: bool = False,
     none_ok: bool = True,
+    validate: bool = True,
 ) -> Callable[..., Any]:
     """A filter step written as a student would, with the chosen mistakes."""
 
     def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, params, rng):
+        if validate:
+            if not isinstance(params, FilterParams):
+                raise ValueError(f"params must be a FilterParams, found {params!r}")
+            if len(_validate(weights)) != len(careful_particles(particles)):
+                raise ValueError("weights must be one per particle")
+            careful_pose("odom_prev", odom_prev)
+            careful_pose("odom_now", odom_now)
+            if ips_pose is not None:
+                careful_pose("ips_pose", ips_pose)
         if global_rng:
             rng = np.random.default_rng()
         p = np.asarray(particles, dtype=float)
@@ -182,7 +232,7 @@ CORRECT = {
     "ips_likelihood": [ref.ips_likelihood, ips_loop],
     "normalize_log_weights": [ref.normalize_log_weights, normalize_scipy],
     "effective_sample_size": [ref.effective_sample_size, ess_ratio],
-    "resampling_wheel": [ref.resampling_wheel, wheel_thrun, wheel_choice],
+    "resampling_wheel": [ref.resampling_wheel, wheel_thrun, wheel_choice, wheel_gaps],
     "low_variance_resample": [ref.low_variance_resample, lv_loop],
     "estimate_pose": [ref.estimate_pose, pose_loop],
     "particle_filter_step": [ref.particle_filter_step, make_step()],
@@ -356,21 +406,30 @@ NORM_WRONG = {
     "no validation": (norm_no_validation, "bad input", "a nan log-weight"),
 }
 
+IPS_WRONG["no validation"] = (ips_variant(), "bad input", "the message should name 'particles'")
+
 
 ESS_WRONG = {
     "sum of squares": (lambda w: float(np.sum(np.square(w))), "uniform", "reciprocal"),
     "1 / sum(w)": (lambda w: float(1 / np.sum(w)), "uniform", "square each weight"),
     "not normalised": (lambda w: float(1 / np.sum(np.square(w))), "sum to 1", "normalise"),
     "an array": (lambda w: 1 / np.square(w).sum(keepdims=True), "uniform", "one number"),
+    "no validation": (
+        ess_unchecked,
+        "bad input",
+        "bad input: check the input first, e.g. `if ...: raise ValueError",
+    ),
 }
 
 
-def wheel_variant(take="index", length=0, modulo=0, as_float=False, validate=True, rng_use="rng"):
+def wheel_variant(
+    take="index", length=0, modulo=0, as_float=False, validate=True, rng_use="rng", start=True
+):
     def resampling_wheel(weights, rng):
         w = _validate(weights) if validate else np.asarray(weights) / np.sum(weights)
         g = np.random.default_rng() if rng_use == "global" else rng
         n = len(w)
-        index = int(g.integers(n - modulo))
+        index = int(g.integers(n - modulo)) if start else 0
         beta, top, out = 0.0, w.max(), []
         for _ in range(n - length):
             beta += g.uniform(0, 2 * top)
@@ -411,6 +470,17 @@ WHEEL_WRONG = {
     "systematic": (systematic, "varies between calls", "too little"),
     "np.random": (wheel_variant(rng_use="global"), "draws from rng", "same seed gave"),
     "no validation": (wheel_variant(validate=False), "bad input", "a negative weight"),
+    "Thrun's loop from particle 0": (
+        wheel_variant(start=False),
+        "starts at a random position",
+        "the start is a uniformly random position on the wheel, not particle 0",
+    ),
+    "the walk from position 0": (
+        lambda w, rng: wheel_gaps(w, rng, start=False),
+        "starts at a random position",
+        "u = rng.random()",
+    ),
+    "systematic, first draw": (systematic, "starts at a random position", "(always particle 0)"),
 }
 
 
@@ -462,6 +532,7 @@ POSE_WRONG = {
     "yaw 0": (pose_variant(yaw="zero"), "circular", "your yaw is 0"),
     "unweighted (seed)": (pose_variant(xy="mean"), "weighted means", "without their weights"),
     "not divided by sum": (pose_variant(xy="raw"), "weighted means", "do not sum to 1"),
+    "no validation": (pose_variant(), "bad input", "instead of letting another error escape"),
 }
 
 
@@ -478,6 +549,7 @@ STEP_WRONG = {
     "no None": (make_step(none_ok=False), "ips_pose=None", "raised"),
     "in place": (make_step(in_place=True), "inputs are unchanged", "changed the particles"),
     "np.random": (make_step(global_rng=True), "draws from rng", "same seed gave different"),
+    "no validation": (make_step(validate=False), "bad input", "the message should name"),
 }
 
 

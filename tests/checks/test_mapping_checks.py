@@ -422,6 +422,12 @@ def make_traversal(kind: str) -> Fn:
     def grid_traversal(start, end, origin, resolution):
         p0, p1 = np.asarray(start, float), np.asarray(end, float)
         o = np.asarray(origin, float)
+        if kind != "no_checks":
+            for name, point in (("start", p0), ("end", p1), ("origin", o)):
+                if point.shape != (2,) or not np.isfinite(point).all():
+                    raise ValueError(f"{name} must be a finite point (x, y), found {point}")
+            if not (math.isfinite(resolution) and resolution > 0):
+                raise ValueError(f"resolution must be a number > 0, found {resolution!r}")
         c0 = np.floor((p0 - o) / resolution).astype(int)
         c1 = np.floor((p1 - o) / resolution).astype(int)
         if kind == "bresenham":
@@ -452,6 +458,7 @@ WRONG_TRAV = [
     ("y_first", "take the step in x first"),
     ("diagonal", "do not jump diagonally"),
     ("list", "return a numpy array"),
+    ("no_checks", "bad input must not give an answer: check resolution"),
 ]
 
 
@@ -463,6 +470,21 @@ def test_wrong_grid_traversal(kind: str, hint: str) -> None:
 def test_correct_grid_traversal_loop_passes() -> None:
     report = report_of(make_traversal(""), "grid_traversal")
     assert report.passed, str(report)
+
+
+def test_a_traversal_whose_errors_name_nothing_fails_the_bad_input_check() -> None:
+    good = make_traversal("")
+
+    def grid_traversal(start, end, origin, resolution):
+        try:
+            return good(start, end, origin, resolution)
+        except ValueError:
+            raise ValueError("invalid input") from None
+
+    report = report_of(grid_traversal, "grid_traversal")
+    (failed,) = [r for r in report.results if not r.passed]
+    assert failed.title.startswith("bad input raises ValueError naming the argument")
+    assert "the message should name 'resolution'" in failed.detail
 
 
 # ------------------------------------------------------------------- wrong log-odds functions
@@ -802,6 +824,29 @@ def test_wrong_build_map(kind: str, hint: str) -> None:
 def test_correct_build_map_variant_passes() -> None:
     report = report_of(make_build(), "build_map")
     assert report.passed, str(report)
+
+
+def test_the_stride_check_says_which_strides_it_runs() -> None:
+    (title,) = [t for t, _ in registered("build_map") if t.startswith("beam_stride")]
+    strides = om.beam_strides("stride")
+    listed = ", ".join(map(str, strides[:-1])) + f" and {strides[-1]}"
+    assert title.startswith(f"beam_stride {listed} on 4 beams"), title
+    assert om.log_case("stride").geometry.n_beams == 4
+
+
+def test_a_wrong_map_is_shown_by_the_cells_that_differ() -> None:
+    case = om.log_case("stride")
+    want = ref02.build_map(case.log(), case.grid, case.params, beam_stride=2)
+    got = make_build("stride_offset")(case.log(), case.grid, case.params, beam_stride=2)
+    iy, ix = np.argwhere(np.abs(got - want) > 1e-9).T  # row-major, as the report lists them
+    report = report_of(make_build("stride_offset"), "build_map")
+    detail = next(r.detail for r in report.results if not r.passed)
+    lines = {line.split(":")[0].strip(): line for line in detail.splitlines()}
+    first = f"cell [ix={ix[0]}, iy={iy[0]}]: "
+    assert lines["expected"].split("expected: ")[1].startswith(first + f"{want[iy[0], ix[0]]:.4g}")
+    assert lines["got"].split("got:      ")[1].startswith(first + f"{got[iy[0], ix[0]]:.4g}")
+    assert lines["got"].endswith(f"({len(ix)} of {want.size} cells differ)")
+    assert "array(" not in detail and "[[" not in detail
 
 
 def test_a_mismatch_report_shows_the_case_and_the_labels() -> None:

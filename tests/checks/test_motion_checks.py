@@ -47,9 +47,27 @@ def assert_fails_with(report: CheckReport, name: str, check: Callable[..., Any],
     assert hint in str(report)
 
 
+def careful(poses: Any, dt: float = 0.0, alphas: Any = None, n_alphas: int = 0, **finite: Any):
+    """The checks a careful student writes first: a ValueError naming the bad argument.
+
+    ``finite`` maps an argument's name to ``(its shape, its value)``.
+    """
+    p = np.asarray(poses, dtype=float)
+    if p.shape[-1:] != (3,) or p.ndim > 2 or p.size == 0 or not np.isfinite(p).all():
+        raise ValueError(f"poses must be finite, of shape (3,) or (N, 3), found {p.shape}")
+    for name, (shape, value) in finite.items():
+        if np.shape(value) != shape or not np.isfinite(value).all():
+            raise ValueError(f"{name} must be finite, of shape {shape}, found {value!r}")
+    if not dt >= 0:
+        raise ValueError(f"dt must be >= 0 seconds, found {dt!r}")
+    if n_alphas and (len(alphas) != n_alphas or min(alphas) < 0):
+        raise ValueError(f"alphas must be {n_alphas} numbers >= 0, found {alphas!r}")
+
+
 # ----------------------------------------------------------------- correct velocity_motion
 def vm_rk4(poses, v, omega, dt):
     """Independent: integrate x' = v cos th, y' = v sin th, th' = omega with RK4 (2000 steps)."""
+    careful(poses, dt, v=((), v), omega=((), omega))
     p = np.array(poses, dtype=float)
     x, y, th = p[..., 0], p[..., 1], p[..., 2]
     h = dt / 2000
@@ -68,6 +86,7 @@ def vm_rk4(poses, v, omega, dt):
 
 def vm_centre(poses, v, omega, dt):
     """Independent: rotate about the centre of the circle; a straight line for tiny omega."""
+    careful(poses, dt, v=((), v), omega=((), omega))
     p = np.array(poses, dtype=float)
     z = p[..., 0] + 1j * p[..., 1]
     th = p[..., 2]
@@ -128,6 +147,8 @@ WRONG_VM = {
                         "almost zero"),
     "rows_only": (vm_variant(rows_only=True), mm.check_straight, "one pose of shape (3,)"),
     "in_place": (vm_variant(in_place=True), mm.check_vm_no_side_effect, "in place"),
+    "no_validation": (vm_variant(), mm.check_vm_bad_input,
+                      "under Raises: ValueError if poses does not have shape (3,) or (N, 3)"),
 }  # fmt: skip
 
 
@@ -165,6 +186,7 @@ def _arc(x, y, th, v, w, dt):
 
 def smv_loop(poses, v, omega, dt, alphas, rng):
     """Independent: table 5.3, one particle at a time, three scalar draws each."""
+    careful(poses, dt, alphas, 6, v=((), v), omega=((), omega))
     p = np.array(poses, dtype=float)
     rows = p.reshape(-1, 3)
     a = alphas
@@ -180,6 +202,7 @@ def smv_loop(poses, v, omega, dt, alphas, rng):
 
 def smo_loop(poses, odom_prev, odom_now, alphas, rng):
     """Independent: table 5.6 per particle, the step taken in odom_prev's frame; reversing."""
+    careful(poses, 0.0, alphas, 4, odom_prev=((3,), odom_prev), odom_now=((3,), odom_now))
     p = np.array(poses, dtype=float)
     rows = p.reshape(-1, 3)
     (x0, y0, t0), (x1, y1, t1) = odom_prev, odom_now
@@ -313,6 +336,11 @@ def smv_column_wise(poses, v, omega, dt, alphas, rng):
 
 
 WRONG_SMV["alphas_column_wise"] = (smv_column_wise, mm.check_smv_each_alpha, "wrong order")
+WRONG_SMV["no_validation"] = (
+    smv_variant(),
+    mm.check_smv_bad_input,
+    "under Raises: ValueError on an empty particle set, non-finite inputs",
+)
 
 
 @pytest.mark.parametrize("variant", sorted(WRONG_SMV))
@@ -426,6 +454,27 @@ WRONG_SMO["std_not_variance"] = (smo_sd("var"), mm.check_smo_each_alpha, "are va
 WRONG_SMO["seed_linear_std"] = (smo_sd("linear"), mm.check_smo_each_alpha,
                                 "negative standard deviation")  # fmt: skip
 WRONG_SMO["alphas_2_3_swapped"] = (smo_sd("swap23"), mm.check_smo_each_alpha, "wrong order")
+WRONG_SMO["no_validation"] = (
+    smo_variant(),
+    mm.check_smo_bad_input,
+    "bad input must not give an answer: check poses and raise ValueError naming it",
+)
+
+
+def smo_unnamed(poses, odom_prev, odom_now, alphas, rng):
+    """Refuses bad input, but its message does not say which argument is wrong."""
+    try:
+        careful(poses, 0.0, alphas, 4, odom_prev=((3,), odom_prev), odom_now=((3,), odom_now))
+    except ValueError:
+        raise ValueError("invalid input") from None
+    return ref.sample_motion_odometry(poses, odom_prev, odom_now, alphas, rng)
+
+
+WRONG_SMO["message_names_nothing"] = (
+    smo_unnamed,
+    mm.check_smo_bad_input,
+    "the message should name 'poses'",
+)
 
 
 @pytest.mark.parametrize("variant", sorted(WRONG_SMO))
