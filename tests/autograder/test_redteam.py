@@ -31,7 +31,7 @@ import pytest
 from submissions import read_grades
 
 import solutions.robot_world as ref
-from autograder.batch import grade_class
+from autograder.batch import RECORD_FORMAT, grade_class
 from autograder.jail import Jail, JailWarning, Limits, fallback_protections, sandbox_available
 from labkit.data import FIXTURES_DIR
 from labkit.exercises import METADATA_KEY, exercises_in
@@ -805,7 +805,7 @@ def test_the_batch_survives_and_the_records_are_the_graders(red_team: dict) -> N
         folder = out / "students" / student
         record = json.loads((folder / "record.json").read_text())
         results = json.loads((folder / "results.json").read_text())
-        assert record["student"] == student and record["format"] == 1
+        assert record["student"] == student and record["format"] == RECORD_FORMAT
         assert list(record["notebooks"]) == ["00_robot_world"], record
         nb = record["notebooks"]["00_robot_world"]
         assert nb["total"] == sum(expected.values()), (student, nb["total"])

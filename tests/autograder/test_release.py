@@ -16,6 +16,7 @@ import ast
 import inspect
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -122,7 +123,7 @@ def test_student_readme_and_makefile(release: Path) -> None:
     # points as the notebooks say them: the bonus marked, the plural right, one rule
     assert "`grid_traversal` (bonus, 3 points)" in readme and "`bresenham` (6 points)" in readme
     assert "`prob_to_logodds` (1 point)" in readme and "11 points + 3 bonus" in readme
-    assert " pts" not in readme and "1 points" not in readme
+    assert " pts" not in readme and not re.search(r"(?<![\d.])1 points", readme)
     makefile = (release / "Makefile").read_text()
     assert "pip install --quiet -e '.[lab]'" in makefile
     assert "jupyter lab $(ALLOW_ROOT) $(LAB_ARGS) notebooks/" in makefile

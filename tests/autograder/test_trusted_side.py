@@ -219,7 +219,8 @@ def test_hostile_messages_render_as_text_in_markdown(batch: dict[str, Any]) -> N
     md = (batch["out"] / "students" / "xss" / "feedback.md").read_text()
     assert not re.search(r"[\x00-\x08\x0b-\x1f\x7f]", md), "control characters in feedback.md"
     rendered = _rendered_markdown(batch, "xss")
-    lowered = rendered.lower()
+    # the one link the grader writes itself: to the class summary
+    lowered = rendered.lower().replace('<a href="../../summary.md">', "<a>")
     assert "<script" not in lowered and "<img" not in lowered
     assert "javascript:" not in re.sub(r">[^<]*<", "><", lowered), "a javascript: attribute"
     assert 'href="' not in lowered and "src=" not in re.sub(r">[^<]*<", "><", lowered)
