@@ -5,7 +5,8 @@ exercise or pair of exercises, beside the cases and helpers they share) and regi
 with :func:`~labkit.checks.core.public_check`. What the notebooks' checks share is in
 :mod:`labkit.checks.helpers` (types, report texts, calling the student, what came back),
 :mod:`labkit.checks.fixtures` (the stored cases) and :mod:`labkit.checks.recurring` (the input
-is unchanged, randomness comes from ``rng``, bad input raises ValueError). They use properties
+is unchanged, randomness comes from ``rng``, bad input raises ValueError: the last in
+:mod:`labkit.checks.refusals`, whose hints quote the stub's Raises section). They use properties
 and small committed fixtures (``labkit/data/fixtures/``), never the hidden solutions, and they
 differ from the hidden tests. No check computes an exercise's answer: expected values that are
 not worked out by hand or given by a property are stored, computed once by the kit's fixture
