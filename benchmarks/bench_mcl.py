@@ -42,6 +42,7 @@ from labkit.scan import ScanGeometry  # noqa: E402
 from labkit.world import RunLog, load_log  # noqa: E402
 from labkit.world.make_logs import LOGS_DIR  # noqa: E402
 from solutions.lidar_localization import mcl_step, world_map  # noqa: E402
+from solutions.motion_models import _odometry_deltas  # noqa: E402
 
 N = 10_000
 ROUNDS = 7
@@ -73,10 +74,7 @@ def loop_step(
 ) -> list[list[float]]:
     """Baseline: the whole step one particle at a time (equal weights in, resampled out)."""
     a1, a2, a3, a4 = params.alphas
-    dx, dy = odom_now[0] - odom_prev[0], odom_now[1] - odom_prev[1]
-    trans = math.hypot(dx, dy)
-    rot1 = _wrap(math.atan2(dy, dx) - odom_prev[2]) if trans > 1e-6 else 0.0
-    rot2 = _wrap(odom_now[2] - odom_prev[2] - rot1)
+    rot1, trans, rot2 = _odometry_deltas(odom_prev, odom_now)  # once per step: scalars
     s1 = math.sqrt(a1 * rot1**2 + a2 * trans**2)
     st = math.sqrt(a3 * trans**2 + a4 * (rot1**2 + rot2**2))
     s2 = math.sqrt(a1 * rot2**2 + a2 * trans**2)

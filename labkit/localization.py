@@ -14,6 +14,9 @@ to step, and the small pure helpers that students' code, demos and grading share
 * :func:`laser_mount` -- where the laser sits on the robot, from a recorded run;
 * :func:`gaussian_poses` -- particles around a known start (AMCL's initial pose and covariance).
 
+One module of some 650 lines, most of them docstrings: the types and helpers of one notebook's
+filter, which its exercises, demos and grading import together.
+
 Conventions as everywhere in the kit: SI units, poses ``(x, y, theta)`` with theta in
 ``[-pi, pi)``, grids indexed ``[iy, ix]`` (:class:`labkit.grid.GridSpec`), scans with
 ``sensor_msgs/LaserScan`` semantics (:class:`labkit.scan.ScanGeometry`).
@@ -68,7 +71,7 @@ def _is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def _check(ok: bool, name: str, expected: str, value: object) -> None:
+def _check(ok: bool | np.bool_, name: str, expected: str, value: object) -> None:
     if not ok:
         raise ValueError(f"MCLParams.{name} must be {expected}, found {value!r}")
 
@@ -139,7 +142,7 @@ class MCLParams:
     Raises
     ------
     ValueError
-        Naming the field, what it must be and what was found.
+        If a field is out of its range: the message names the field, its range and the value.
 
     Examples
     --------
@@ -208,7 +211,7 @@ class MCLParams:
         for name in ("max_beams", "resample_interval", "min_particles", "max_particles"):
             v = getattr(self, name)
             _check(
-                isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= 1,
+                isinstance(v, int | np.integer) and not isinstance(v, bool) and bool(v >= 1),
                 name,
                 "an integer >= 1",
                 v,
@@ -249,7 +252,7 @@ class MCLParams:
 
 def _readonly(a: ArrayLike, dtype: type, name: str, what: str) -> NDArray[Any]:
     try:
-        out = np.array(a, dtype=dtype)  # a copy: the state owns its arrays
+        out: NDArray[Any] = np.array(a, dtype=dtype)  # a copy: the state owns its arrays
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {what}, found {a!r}") from None
     out.flags.writeable = False
@@ -355,9 +358,10 @@ class MCLState:
         -------
         MCLState
         """
-        p = np.asarray(particles, dtype=np.float64)
+        p = _readonly(particles, np.float64, "MCLState.particles", "an (N, 3) array of poses")
+        o = _readonly(odom, np.float64, "MCLState.odom", "a pose (x, y, theta)")
         n = p.shape[0] if p.ndim == 2 else 0
-        return cls(p, np.full(n, 1.0 / max(n, 1)), odom, force_update=True)
+        return cls(p, np.full(n, 1.0 / max(n, 1)), o, force_update=True)
 
     @property
     def n_particles(self) -> int:

@@ -150,18 +150,12 @@ def _positive(value: object, fn: str, name: str, unit: str) -> float:
     return float(value)  # type: ignore[arg-type]
 
 
+_GENERATOR: Final[str] = "numpy.random.Generator (np.random.default_rng(seed))"
+
+
 def _of_type(value: object, kind: type, fn: str, name: str, what: str) -> None:
     if not isinstance(value, kind):
         raise ValueError(f"{fn}: {name} must be a {what}, found {type(value).__name__}")
-
-
-def _rng(rng: object, fn: str) -> np.random.Generator:
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(
-            f"{fn}: rng must be a numpy.random.Generator (np.random.default_rng(seed)), "
-            f"found {type(rng).__name__}"
-        )
-    return rng
 
 
 def _ranges(value: ArrayLike, geometry: ScanGeometry, fn: str) -> FloatArray:
@@ -612,9 +606,9 @@ def sample_free_poses(
     cells = np.flatnonzero(mask)
     if cells.size == 0:
         raise ValueError(f"{fn}: free has no free cell to draw poses from")
-    gen = _rng(rng, fn)
-    chosen = cells[gen.integers(cells.size, size=count)]
-    u = gen.random((count, 3))
+    _of_type(rng, np.random.Generator, fn, "rng", _GENERATOR)
+    chosen = cells[rng.integers(cells.size, size=count)]
+    u = rng.random((count, 3))
     iy, ix = np.divmod(chosen, grid.width)
     out = np.empty((count, 3), dtype=np.float64)
     out[:, 0] = grid.origin_x + (ix + u[:, 0]) * grid.resolution
@@ -799,7 +793,7 @@ def _inject(
     Draws ``rng.random(N)`` (which slots), then :func:`sample_free_poses` for the chosen ones.
     Returns the mask of the replaced particles.
     """
-    slots = rng.random(particles.shape[0]) < p_random
+    slots: NDArray[np.bool_] = np.less(rng.random(particles.shape[0]), p_random)
     m = int(slots.sum())
     if m:
         particles[slots] = sample_free_poses(m, mcl_map.free, mcl_map.grid, rng)
@@ -857,11 +851,11 @@ def _mcl_step(
     odom = _pose(odom_now, fn, "odom_now")
     r = _ranges(ranges, geometry, fn)
     mount = _pose(laser_pose, fn, "laser_pose")
-    gen = _rng(rng, fn)
+    _of_type(rng, np.random.Generator, fn, "rng", _GENERATOR)
     if not _moved_enough(state, odom, params):
         return state, _StepInfo(False, False, math.nan, 0.0, 0)
 
-    moved = sample_motion_odometry(state.particles, state.odom, odom, params.alphas, gen)
+    moved = sample_motion_odometry(state.particles, state.odom, odom, params.alphas, rng)
     grid = mcl_map.grid
     log_lik = scan_log_likelihood(moved, r, geometry, mount, mcl_map.distance, grid, params)
     with np.errstate(divide="ignore"):  # a weight of 0 is a log-weight of -inf
@@ -886,10 +880,10 @@ def _mcl_step(
         new = MCLState(moved, w, odom, False, updates, w_slow, w_fast)
         return new, _StepInfo(True, False, ess, p_random, 0)
     if params.kld:
-        particles, injected = _kld_resample(moved, w, p_random, mcl_map, params, gen)
+        particles, injected = _kld_resample(moved, w, p_random, mcl_map, params, rng)
     else:
-        particles = np.take(moved, low_variance_resample(w, gen), axis=0)
-        injected = int(_inject(particles, p_random, mcl_map, gen).sum()) if p_random > 0 else 0
+        particles = np.take(moved, low_variance_resample(w, rng), axis=0)
+        injected = int(_inject(particles, p_random, mcl_map, rng).sum()) if p_random > 0 else 0
     m = particles.shape[0]
     new = MCLState(particles, np.full(m, 1.0 / m), odom, False, 0, w_slow, w_fast)
     return new, _StepInfo(True, True, ess, p_random, injected)
@@ -937,6 +931,8 @@ def mcl_step(
        a time from the weights (each random with probability ``p_random``) until it holds
        :func:`kld_sample_size` of its :func:`kld_bin_count` particles (at least
        ``min_particles``, at most ``max_particles``). After resampling the weights are equal.
+       Random particles are put in only when the step resamples (as in AMCL), and the particle
+       count changes only then.
 
     A kidnapping needs nothing special: the scans stop fitting, ``w_fast`` drops below
     ``w_slow``, and augmented MCL injects random particles until some of them find the robot.
