@@ -86,6 +86,7 @@ import numpy as np
 import pytest
 
 import solutions.grids_and_bresenham as notebook01
+from autograder import carry_forward as cf
 from autograder.hidden._common import HINT, MISTAKE, Refusal, as_array, assert_refuses, show, wrap
 from autograder.plugin import NotImplementedByStudent, StudentError
 from labkit.grid import GridSpec
@@ -520,9 +521,14 @@ def _usable_readings(
     return out
 
 
-def _check_map(student: Any, ref: Any, case: Case) -> None:
-    """The student's map equals the reference's within TOL, or fail on the first wrong cell."""
-    want = ref.integrate_scan(*case.args())
+def _check_map(student: Any, given: Any, case: Case) -> None:
+    """The student's map equals the reference's within TOL, or fail on the first wrong cell.
+
+    The expected map is integrate_scan written as calls of its helpers (``given``: the
+    reference's, then the student's own world_to_cell, bresenham and inverse_sensor_model,
+    error carried forward).
+    """
+    want = cf.integrate_scan(given, *case.args())
     what = case.describe()
     with _blame_carry_over(student, "integrate_scan"):
         got = as_array(student.integrate_scan(*case.args()), what)
@@ -552,54 +558,54 @@ def _compare_maps(got: np.ndarray, want: np.ndarray, what: str, params: MappingP
 @pytest.mark.points(1)
 @MISTAKE("beam cells not cleared between beams, or the map indexed [ix, iy] / upside down")
 @HINT("Trace each beam on its own; the map is indexed [iy, ix] with row 0 at the bottom.")
-def test_scan_valid_readings(student: Any, ref: Any) -> None:
+def test_scan_valid_readings(student: Any, ref: Any, given: Any) -> None:
     """Each valid beam frees the cells it crosses and marks its end cell occupied, on the map."""
     # non-square grids, any origin, either sweep direction
     rng = np.random.default_rng(544_701)
     for _ in range(8):
-        _check_map(student, ref, _interior_case(rng, ref, "valid"))
+        _check_map(student, given, _interior_case(rng, ref, "valid"))
 
 
 @SCAN
 @pytest.mark.points(0.5)
 @MISTAKE("readings below range_min used")
 @HINT("nan, -inf and readings below range_min carry no information: skip them.")
-def test_scan_invalid_readings(student: Any, ref: Any) -> None:
+def test_scan_invalid_readings(student: Any, ref: Any, given: Any) -> None:
     """Nan, -inf and readings below range_min change nothing; range_min itself is valid."""
     rng = np.random.default_rng(544_702)
     for _ in range(6):
-        _check_map(student, ref, _interior_case(rng, ref, "invalid"))
+        _check_map(student, given, _interior_case(rng, ref, "invalid"))
     case = _interior_case(rng, ref, "valid")
     case.ranges = np.array([np.nan, -np.inf, 0.0, -1.0, case.geometry.range_min / 2] * 9)[
         : case.geometry.n_beams
     ]
     case.label = "no valid reading: the map must not change"
-    _check_map(student, ref, case)
+    _check_map(student, given, case)
 
 
 @SCAN
 @pytest.mark.points(1)
 @MISTAKE("a no-return reading (inf, beyond range_max) marked as a hit, or skipped")
 @HINT("A no-return beam saw free space up to range_max: free cells, no occupied cell.")
-def test_scan_no_return(student: Any, ref: Any) -> None:
+def test_scan_no_return(student: Any, ref: Any, given: Any) -> None:
     """No-return readings free the cells up to range_max with no hit; range_max itself is a hit."""
     rng = np.random.default_rng(544_703)
     for _ in range(6):
-        _check_map(student, ref, _interior_case(rng, ref, "no_return"))
+        _check_map(student, given, _interior_case(rng, ref, "no_return"))
 
 
 @SCAN
 @pytest.mark.points(0.5)
 @MISTAKE("params.usable_range ignored")
 @HINT("A reading beyond the usable range only frees cells up to it; one exactly at it is a hit.")
-def test_scan_usable_range(student: Any, ref: Any) -> None:
+def test_scan_usable_range(student: Any, ref: Any, given: Any) -> None:
     """Beyond params.usable_range a beam frees cells up to it and marks nothing occupied."""
     rng = np.random.default_rng(544_707)
     for k in range(8):
         readings = "usable_beyond_range_max" if k % 4 == 3 else "usable_range"
         case = _interior_case(rng, ref, readings)
         case.label = f"params.usable_range {case.params.usable_range:.4g} m"
-        _check_map(student, ref, case)
+        _check_map(student, given, case)
 
 
 def _border_cases(rng: np.random.Generator, ref: Any) -> Iterator[Case]:
@@ -643,11 +649,11 @@ def _border_cases(rng: np.random.Generator, ref: Any) -> Iterator[Case]:
 @pytest.mark.points(1)
 @MISTAKE("cells outside the map clamped onto its edge instead of dropped")
 @HINT("Skip the cells of a beam that lie outside the grid; never move them onto its edge.")
-def test_scan_leaving_grid(student: Any, ref: Any) -> None:
+def test_scan_leaving_grid(student: Any, ref: Any, given: Any) -> None:
     """Cells outside the grid are dropped, never moved onto an edge, also for a robot outside."""
     rng = np.random.default_rng(544_704)
     for case in _border_cases(rng, ref):
-        _check_map(student, ref, case)
+        _check_map(student, given, case)
 
 
 def _clamp_cases(rng: np.random.Generator) -> Iterator[Case]:
@@ -682,11 +688,11 @@ def _clamp_cases(rng: np.random.Generator) -> Iterator[Case]:
 @pytest.mark.points(1)
 @MISTAKE("log-odds clamped at fixed bounds (+-50), or before the scan is added")
 @HINT("Add the increments of every beam first, then clip to [params.l_min, params.l_max].")
-def test_scan_clamp(student: Any, ref: Any) -> None:
+def test_scan_clamp(student: Any, ref: Any, given: Any) -> None:
     """The map is clamped to [params.l_min, params.l_max] once, after the whole scan is added."""
     rng = np.random.default_rng(544_705)
     for case in _clamp_cases(rng):
-        _check_map(student, ref, case)
+        _check_map(student, given, case)
 
 
 @SCAN
@@ -780,14 +786,14 @@ def _run(
 
 def _check_build(
     student: Any,
-    ref: Any,
+    given: Any,
     log: RunLog,
     grid: GridSpec,
     params: MappingParams,
     label: str,
     **kwargs: Any,
 ) -> None:
-    want = ref.build_map(log, grid, params, **kwargs)
+    want = cf.build_map(given, log, grid, params, **kwargs)  # error carried forward
     extra = "".join(f", {k}={v!r}" for k, v in kwargs.items())
     what = (
         f"build_map ({label}: {log.n_scans} scans of {log.scan_geometry.n_beams} beams into a "
@@ -801,21 +807,21 @@ def _check_build(
 @BUILD
 @pytest.mark.points(0.5)
 @HINT("Start from the prior, then integrate_scan every scan at log.scan_pose, in order.")
-def test_build_map_matches_ref(student: Any, ref: Any) -> None:
+def test_build_map_matches_ref(student: Any, ref: Any, given: Any) -> None:
     """Every scan of a run is integrated at its pose, in time order, from the prior."""
     rng = np.random.default_rng(544_801)
     for k in range(3):
         grid = GridSpec(0.1, 70 + 5 * k, 60, -3.0 + k, -2.0)
         geometry = _geometry(rng, int(rng.integers(20, 40)), 1.5)
         params = MappingParams(0.9, 0.4, 0.5, -float(rng.uniform(3, 6)), float(rng.uniform(3, 6)))
-        _check_build(student, ref, _run(rng, grid, geometry, 12), grid, params, "a random run")
+        _check_build(student, given, _run(rng, grid, geometry, 12), grid, params, "a random run")
 
 
 @BUILD
 @pytest.mark.points(1)
 @MISTAKE("the map started at 0 instead of the prior's log-odds")
 @HINT("Start with np.full(grid.shape, params.l_prior): 0 is the prior only when p_prior is 0.5.")
-def test_build_map_prior(student: Any, ref: Any) -> None:
+def test_build_map_prior(student: Any, ref: Any, given: Any) -> None:
     """Every cell starts at params.l_prior, so unobserved cells keep it (also for p != 0.5)."""
     rng = np.random.default_rng(544_802)
     for prior in (0.3, 0.65):
@@ -823,14 +829,14 @@ def test_build_map_prior(student: Any, ref: Any) -> None:
         geometry = _geometry(rng, 24, 1.2)
         params = MappingParams(0.9, 0.25, prior, -6.0, 6.0)
         log = _run(rng, grid, geometry, 8)
-        _check_build(student, ref, log, grid, params, f"prior {prior}")
+        _check_build(student, given, log, grid, params, f"prior {prior}")
 
 
 @BUILD
 @pytest.mark.points(1)
 @MISTAKE("beam_stride: beams skipped but the old angle increment kept")
 @HINT("Beams 0, k, 2k, ... keep their own angles: the increment between them is k times larger.")
-def test_build_map_beam_stride(student: Any, ref: Any) -> None:
+def test_build_map_beam_stride(student: Any, ref: Any, given: Any) -> None:
     """beam_stride k uses beams 0, k, 2k, ... of every scan, each at its own angle."""
     # the seed lab used 10 of 640 beams: a stride of 64
     rng = np.random.default_rng(544_803)
@@ -838,11 +844,11 @@ def test_build_map_beam_stride(student: Any, ref: Any) -> None:
     params = MappingParams()
     kinect = ScanGeometry(-math.radians(28.5), math.radians(57.0) / 639, 640, 0.45, 4.0)
     log = _run(rng, grid, kinect, 6)
-    _check_build(student, ref, log, grid, params, "Kinect scans", beam_stride=64)
+    _check_build(student, given, log, grid, params, "Kinect scans", beam_stride=64)
     sick = ScanGeometry(-math.pi / 2, math.pi / 180, 181, 0.05, 2.5)
     log = _run(rng, grid, sick, 6)
-    _check_build(student, ref, log, grid, params, "181-beam scans", beam_stride=7)
-    want = ref.build_map(log, grid, params, 3)
+    _check_build(student, given, log, grid, params, "181-beam scans", beam_stride=7)
+    want = cf.build_map(given, log, grid, params, 3)
     what = "build_map (181-beam scans, beam_stride 3 given as the fourth positional argument)"
     with _blame_carry_over(student, "build_map"):
         _compare_maps(as_array(student.build_map(log, grid, params, 3), what), want, what, params)
@@ -852,7 +858,7 @@ def test_build_map_beam_stride(student: Any, ref: Any) -> None:
 @pytest.mark.points(1)
 @MISTAKE("scans placed at the odometry pose instead of log.scan_pose")
 @HINT("Integrate scan k at log.scan_pose[k], the pose the map is built from, in time order.")
-def test_build_map_poses_and_order(student: Any, ref: Any) -> None:
+def test_build_map_poses_and_order(student: Any, ref: Any, given: Any) -> None:
     """Scans are placed at their scan_pose (not the drifting odometry), in time order."""
     # the order matters once the clamp binds
     rng = np.random.default_rng(544_804)
@@ -861,7 +867,7 @@ def test_build_map_poses_and_order(student: Any, ref: Any) -> None:
         geometry = _geometry(rng, 30, 1.4)
         params = MappingParams(0.9, 0.4, 0.5, -1.5 - k, 1.0 + k)
         log = _run(rng, grid, geometry, 14, odom_drift=True)
-        _check_build(student, ref, log, grid, params, "odometry drifts, tight clamp")
+        _check_build(student, given, log, grid, params, "odometry drifts, tight clamp")
 
 
 @BUILD

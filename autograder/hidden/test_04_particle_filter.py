@@ -12,15 +12,19 @@ marks; every promise of a stub's docstring graded); their points were taken from
 shapes and indices and, for the step, from the posterior test.
 
 Instructors only. Loaded by path by :func:`autograder.grade.grade_notebook` with the plugin
-:mod:`autograder.plugin` (fixtures ``student`` and ``ref``). Deterministic functions are
-compared exactly with independent formulas written here (the Gaussian log-density up to a
-constant, log-sum-exp, Kish's ESS, the weighted and circular means, the rigid odometry
-displacement); stochastic ones statistically, with fixed seeds, so that the same submission
-always gets the same grade: Kolmogorov-Smirnov for the initial particles, chi-square of pooled
-counts against the multinomial expectation for the wheel, the count variance ``N w (1 - w)``
-(which tells the wheel from systematic resampling), the bounds ``floor(N w) <= count <=
-ceil(N w)`` and the unbiased mean for low-variance resampling, and two-sample z-tests of the
-posterior's mean and spread against the reference over many seeds for the filter step.
+:mod:`autograder.plugin` (fixtures ``student``, ``ref`` and ``given``). Deterministic functions
+are compared exactly with independent formulas written here (log-sum-exp, Kish's ESS, the
+weighted and circular means). The dependent ones (``ips_likelihood`` uses ``wrap_angle``, the
+step uses every helper) expect what :mod:`autograder.carry_forward`'s compositions give with
+``given``'s helpers: the reference's first, then the student's own, so that one wrong helper
+costs only its own points (the compositions with the reference's helpers are tested against the
+reference in ``tests/autograder/test_carry_forward.py``). Stochastic ones statistically, with
+fixed seeds, so that the same submission always gets the same grade: Kolmogorov-Smirnov for the
+initial particles, chi-square of pooled counts against the multinomial expectation for the
+wheel, the count variance ``N w (1 - w)`` (which tells the wheel from systematic resampling),
+the bounds ``floor(N w) <= count <= ceil(N w)`` and the unbiased mean for low-variance
+resampling, and two-sample z-tests of the posterior's mean and spread against the reference over
+many seeds for the filter step.
 
 The wheel's distribution tests use weights whose largest weight is exactly 1/2. With them,
 Thrun's resampling wheel (``beta += uniform(0, 2 max w)``, walk while ``beta > w[index]``) draws
@@ -85,6 +89,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from autograder import carry_forward as cf
 from autograder.hidden._common import (
     HINT,
     MISTAKE,
@@ -128,13 +133,6 @@ def _indices(value: Any, n: int, call: str) -> np.ndarray:
     return arr.astype(np.int64)
 
 
-def _log_gauss(particles: np.ndarray, z: np.ndarray, sxy: float, syaw: float) -> np.ndarray:
-    """The Gaussian IPS log-likelihood without its constant, written out per coordinate."""
-    d2 = (particles[:, 0] - z[0]) ** 2 + (particles[:, 1] - z[1]) ** 2
-    dyaw = wrap(particles[:, 2] - z[2])
-    return -0.5 * d2 / sxy**2 - 0.5 * dyaw**2 / syaw**2
-
-
 def _assert_up_to_constant(got: np.ndarray, want: np.ndarray, call: str) -> None:
     """``got - want`` is one constant, to 1e-9 of the values' scale."""
     if not np.all(np.isfinite(got)):
@@ -155,18 +153,6 @@ def _softmax(lw: np.ndarray) -> np.ndarray:
     from scipy.special import logsumexp
 
     return np.exp(lw - logsumexp(lw))
-
-
-def _rigid_move(p: np.ndarray, prev: np.ndarray, now: np.ndarray) -> np.ndarray:
-    """Poses moved by the odometry displacement, as a homogeneous transform per particle."""
-    out = np.empty_like(p)
-    for i, (x, y, th) in enumerate(p):  # plain matrices: an oracle, not a model answer
-        t_prev = _se2(*prev)
-        t_now = _se2(*now)
-        t = _se2(x, y, th) @ np.linalg.inv(t_prev) @ t_now
-        out[i] = (t[0, 2], t[1, 2], math.atan2(t[1, 0], t[0, 0]))
-    out[:, 2] = wrap(out[:, 2])
-    return out
 
 
 def _se2(x: float, y: float, th: float) -> np.ndarray:
@@ -288,7 +274,7 @@ def _near_particles(
 @pytest.mark.points(1)
 @MISTAKE("not a Gaussian log-likelihood (the seed's 1 / (|dyaw| + d), or sigma instead of sigma^2)")
 @HINT("log p = -(dx^2 + dy^2) / (2 sigma_xy^2) - dyaw^2 / (2 sigma_yaw^2) + a constant.")
-def test_ips_gaussian_differences(student: Any) -> None:
+def test_ips_gaussian_differences(student: Any, given: Any) -> None:
     """Log-likelihoods differ between particles as the Gaussian's do, for several sigmas."""
     # no yaw near +-pi: that is the next test
     rng = np.random.default_rng(4401)
@@ -297,14 +283,14 @@ def test_ips_gaussian_differences(student: Any) -> None:
         p = _near_particles(rng, z, 300, 1.5)
         call = f"ips_likelihood(300 particles, sigma_xy={sxy}, sigma_yaw={syaw})"
         got = as_array(student.ips_likelihood(p, z, sxy, syaw), call, (300,))
-        _assert_up_to_constant(got, _log_gauss(p, z, sxy, syaw), call)
+        _assert_up_to_constant(got, cf.ips_likelihood(given, p, z, sxy, syaw), call)
 
 
 @IPS
 @pytest.mark.points(1)
 @MISTAKE("yaw difference not wrapped")
 @HINT("Wrap the yaw difference to [-pi, pi) before squaring it: 3.1 and -3.1 rad are close.")
-def test_ips_wrapped_yaw(student: Any) -> None:
+def test_ips_wrapped_yaw(student: Any, given: Any) -> None:
     """The yaw difference is wrapped before it is squared, also for readings in [-2 pi, 0)."""
     rng = np.random.default_rng(4402)
     for z_yaw in (3.0, -3.0, -5.5, -0.4):  # -5.5 and -0.4: the seed IPS's [-2 pi, 0)
@@ -313,14 +299,15 @@ def test_ips_wrapped_yaw(student: Any) -> None:
         p[:, 2] = wrap(p[:, 2] + rng.choice([0.0, math.pi], 200))  # both ends of the circle
         call = f"ips_likelihood(200 particles, ips_pose yaw = {z_yaw})"
         got = as_array(student.ips_likelihood(p, z, 0.3, 0.2), call, (200,))
-        _assert_up_to_constant(got, _log_gauss(p, z, 0.3, 0.2), call)
+        # the Gaussian with the yaw wrapped by given.wrap_angle (error carried forward)
+        _assert_up_to_constant(got, cf.ips_likelihood(given, p, z, 0.3, 0.2), call)
 
 
 @IPS
 @pytest.mark.points(0.5)
 @MISTAKE("the likelihood computed and then logged: -inf or a division by zero")
 @HINT("Compute the log-likelihood directly, never log(exp(...)): far particles stay finite.")
-def test_ips_perfect_particle_and_ref(student: Any, ref: Any) -> None:
+def test_ips_perfect_particle_and_ref(student: Any, given: Any) -> None:
     """Every value is finite, the perfect particle's highest, far particles' too; inputs kept."""
     # N = 1 works; the values equal the reference's up to a constant
     rng = np.random.default_rng(4403)
@@ -335,7 +322,7 @@ def test_ips_perfect_particle_and_ref(student: Any, ref: Any) -> None:
     assert np.array_equal(result.args[0], p) and np.array_equal(result.args[1], z), (
         "ips_likelihood changed its input arrays"
     )
-    want = ref.ips_likelihood(p, z, 0.3, 0.2)
+    want = cf.ips_likelihood(given, p, z, 0.3, 0.2)
     _assert_up_to_constant(got[:51], want[:51], call)  # the tolerance scales with the values:
     _assert_up_to_constant(got[[0, 51, 52, 53]], want[[0, 51, 52, 53]], call)  # far ones apart
     one = as_array(student.ips_likelihood(p[3:4], z, 0.3, 0.2), "ips_likelihood(1 particle)", (1,))
@@ -777,7 +764,7 @@ ODOM_STEPS = [
 @pytest.mark.points(1)
 @MISTAKE("the inputs changed in place, or resampled although the ESS is high")
 @HINT("Move a copy of the particles, multiply the old weights by the likelihood, then normalise.")
-def test_step_predict(student: Any) -> None:
+def test_step_predict(student: Any, given: Any) -> None:
     """Particles move by the odometry step in their own frames; weights become w p(z | x)."""
     # alphas 0 and a vague reading (the ESS stays near N): in order, inputs unchanged
     rng = np.random.default_rng(5001)
@@ -790,7 +777,7 @@ def test_step_predict(student: Any) -> None:
         call = "particle_filter_step(40 particles, alphas 0, sigmas 50)"
         res = student.particle_filter_step.call(p0, w0, prev, now, z, params, rng)
         p, w = _pair(res.result, n, call)
-        want = _rigid_move(p0, prev, now)
+        want = _moved(given, p0, prev, now)
         err = np.abs(p - want)
         err[:, 2] = np.abs(wrap(p[:, 2] - want[:, 2]))
         if not np.all(err <= 1e-7):
@@ -800,7 +787,7 @@ def test_step_predict(student: Any) -> None:
                 f"{np.round(want[i], 4).tolist()} (moved by the odometry in its own frame, no "
                 "resampling while the ESS is high)"
             )
-        want_w = _softmax(np.log(w0) + _log_gauss(want, z, 50.0, 50.0))
+        want_w = _weighted(given, w0, want, z, 50.0, 50.0)
         assert np.allclose(w, want_w, rtol=1e-7, atol=1e-12), (
             f"{call}: the weights are not normalise(log(weights) + log-likelihood): largest "
             f"error {np.max(np.abs(w - want_w)):.3g}"
@@ -823,7 +810,7 @@ def test_step_predict(student: Any) -> None:
 @pytest.mark.points(1)
 @MISTAKE("resampling always or never, not when the ESS is below the threshold")
 @HINT("Resample only if ESS < params.resample_threshold * N; then every weight is 1 / N.")
-def test_step_resample_policy(student: Any) -> None:
+def test_step_resample_policy(student: Any, given: Any) -> None:
     """Resample exactly when the ESS after weighting is low; without a reading, only predict."""
     rng = np.random.default_rng(5002)
     zero = (0.0, 0.0, 0.0, 0.0)
@@ -847,9 +834,9 @@ def test_step_resample_policy(student: Any) -> None:
             resample_threshold=threshold,
             resampler=resampler,
         )
-        moved = _rigid_move(p0, prev, now)
-        w_new = _softmax(np.log(w0) + _log_gauss(moved, z, sxy, 0.3))
-        ess = 1.0 / np.sum(w_new**2)
+        moved = _moved(given, p0, prev, now)
+        w_new = _weighted(given, w0, moved, z, sxy, 0.3)
+        ess = float(given.effective_sample_size(w_new))
         if abs(ess - threshold * n) < 1.0:
             raise AssertionError("test case too close to the threshold; choose another")
         should = ess < threshold * n
@@ -884,12 +871,27 @@ def test_step_resample_policy(student: Any) -> None:
         n,
         call,
     )
-    assert np.allclose(p, _rigid_move(p0, prev, now), rtol=0, atol=1e-7), (
+    assert np.allclose(p, _moved(given, p0, prev, now), rtol=0, atol=1e-7), (
         f"{call}: without a reading, only predict (no resampling)"
     )
     assert np.allclose(w, w0 / w0.sum(), rtol=1e-9, atol=1e-12), (
         f"{call}: without a reading the weights stay as they were (normalised)"
     )
+
+
+def _moved(given: Any, p0: np.ndarray, prev: np.ndarray, now: np.ndarray) -> np.ndarray:
+    """The particles moved by the odometry step without noise, by given's motion model."""
+    zero = (0.0, 0.0, 0.0, 0.0)
+    rng = np.random.default_rng(0)  # alphas 0: the draws are multiplied by 0
+    return np.asarray(given.sample_motion_odometry(p0, prev, now, zero, rng), dtype=np.float64)
+
+
+def _weighted(
+    given: Any, w0: np.ndarray, moved: np.ndarray, z: np.ndarray, sxy: float, syaw: float
+) -> np.ndarray:
+    """normalise(log w0 + log p(z | moved)), by given's likelihood and normalisation."""
+    log_w = np.log(w0) + np.asarray(given.ips_likelihood(moved, z, sxy, syaw), dtype=np.float64)
+    return np.asarray(given.normalize_log_weights(log_w), dtype=np.float64)
 
 
 def _posterior_stats(result: Any, n: int, call: str) -> np.ndarray:
@@ -916,7 +918,7 @@ def _posterior_stats(result: Any, n: int, call: str) -> np.ndarray:
 @pytest.mark.points(1.5)
 @MISTAKE("random numbers not drawn from rng, or a posterior of the wrong mean or spread")
 @HINT("Draw the motion noise and the resampling from the rng argument, with params' noise.")
-def test_step_posterior(student: Any, ref: Any) -> None:
+def test_step_posterior(student: Any, given: Any) -> None:
     """One noisy step gives the model's posterior (mean and spread), reproducibly from rng."""
     # default alphas, IPS 0.3 m / 0.2 rad, 200 seeds, two-sample z-tests, either resampler
     rng = np.random.default_rng(5003)
@@ -944,8 +946,8 @@ def test_step_posterior(student: Any, ref: Any) -> None:
         theirs = np.array(
             [
                 _posterior_stats(
-                    ref.particle_filter_step(
-                        p0, w0, prev, now, z, params, np.random.default_rng(10_000 + s)
+                    cf.particle_filter_step(
+                        given, p0, w0, prev, now, z, params, np.random.default_rng(10_000 + s)
                     ),
                     n,
                     "ref",

@@ -289,3 +289,223 @@ def test_a_right_build_map_over_a_right_helper_passes_plainly(tmp_path) -> None:
     )
     (test,) = [o for o in outcomes if o.exercise == "build_map"]
     assert test.passed and test.carried_forward == ""
+
+
+# ----------------------------------------------------------------------------- through the jail
+# Each case: a dependent function written as a student would, calling its helpers; graded with
+# correct helpers (A) and with one wrong helper (B), through the jail. The dependent function
+# must score the same in both; the wrong helper loses points where it is graded (a carried-over
+# helper is graded in its own notebook: there, nothing else may change).
+STEP_WITH_HELPERS = """
+def particle_filter_step(particles, weights, odom_prev, odom_now, ips_pose, params, rng):
+    p = np.asarray(particles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    w = w / w.sum()
+    moved = sample_motion_odometry(p, odom_prev, odom_now, params.alphas, rng)
+    if ips_pose is None:
+        return moved, w
+    with np.errstate(divide="ignore"):
+        log_w = np.log(w)
+    ll = ips_likelihood(moved, ips_pose, params.sigma_xy, params.sigma_yaw)
+    w = normalize_log_weights(log_w + ll)
+    n = len(w)
+    if effective_sample_size(w) >= params.resample_threshold * n:
+        return moved, w
+    resample = resampling_wheel if params.resampler == "wheel" else low_variance_resample
+    return moved[resample(w, rng)], np.full(n, 1.0 / n)
+"""
+
+IPS_WITH_WRAP = """
+def ips_likelihood(particles, ips_pose, sigma_xy, sigma_yaw):
+    p = np.asarray(particles, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.all(np.isfinite(p)):
+        raise ValueError(f"particles must be a finite (N, 3) array, found shape {p.shape}")
+    z = np.asarray(ips_pose, dtype=float)
+    if z.shape != (3,) or not np.all(np.isfinite(z)):
+        raise ValueError(f"ips_pose must be 3 finite numbers, found {ips_pose!r}")
+    if not (sigma_xy > 0 and sigma_yaw > 0):
+        raise ValueError(f"sigma_xy and sigma_yaw must be > 0, found {sigma_xy}, {sigma_yaw}")
+    dyaw = wrap_angle(z[2] - p[:, 2])
+    sq = (z[0] - p[:, 0]) ** 2 + (z[1] - p[:, 1]) ** 2
+    return -sq / (2 * sigma_xy**2) - dyaw**2 / (2 * sigma_yaw**2)
+"""
+
+IPS_SIGMA_NOT_SQUARED = IPS_WITH_WRAP.replace("sigma_xy**2", "sigma_xy").replace(
+    "sigma_yaw**2", "sigma_yaw"
+)
+
+WRAP_TO_0_2PI = """
+def wrap_angle(angle):
+    return np.mod(angle, 2 * np.pi)  # [0, 2 pi): the classic mistake
+"""
+
+SCAN_WITH_HELPERS = """
+def integrate_scan(logodds, grid, pose, ranges, geometry, params):
+    out = np.array(logodds, dtype=float)
+    pose, r = np.asarray(pose, dtype=float), np.asarray(ranges, dtype=float)
+    if out.shape != grid.shape:
+        raise ValueError(f"logodds must have the grid's shape {grid.shape}, found {out.shape}")
+    if pose.shape != (3,) or not np.all(np.isfinite(pose)):
+        raise ValueError(f"pose must be 3 finite numbers, found {pose.tolist()}")
+    if r.shape != (geometry.n_beams,):
+        raise ValueError(f"ranges must hold {geometry.n_beams} readings, found {r.shape}")
+    origin, res = np.array([grid.origin_x, grid.origin_y]), grid.resolution
+    robot = world_to_cell(pose[:2], origin, res)
+    for r_i, a in zip(r, pose[2] + geometry.angles()):
+        if not r_i >= geometry.range_min:
+            continue
+        hit = r_i <= min(geometry.range_max, params.usable_range)
+        d = r_i if hit else min(geometry.range_max, params.usable_range)
+        end = world_to_cell(pose[:2] + d * np.array([np.cos(a), np.sin(a)]), origin, res)
+        cells = np.asarray(bresenham(robot[0], robot[1], end[0], end[1])).reshape(-1, 2)
+        increments = inverse_sensor_model(cells, hit, params.l_occ, params.l_free)
+        for (ix, iy), v in zip(cells, increments):
+            if 0 <= ix < grid.width and 0 <= iy < grid.height:
+                out[iy, ix] += v
+    return np.clip(out, params.l_min, params.l_max)
+"""
+
+BRESENHAM_WITHOUT_END = """
+def bresenham(x0, y0, x1, y1):
+    cells = _reference_bresenham(x0, y0, x1, y1)
+    return cells[:-1] if len(cells) > 1 else cells  # the end cell dropped: no hit is marked
+"""
+
+BUILD_WITH_HELPERS = """
+def build_map(log, grid, params, beam_stride=1):
+    if isinstance(beam_stride, bool) or not isinstance(beam_stride, int) or beam_stride < 1:
+        raise ValueError(f"beam_stride must be a positive integer, found {beam_stride!r}")
+    if log.n_scans == 0:
+        raise ValueError("build_map: the log has no scans")
+    g = log.scan_geometry
+    n = len(range(0, g.n_beams, beam_stride))
+    step = g.angle_increment * beam_stride
+    geometry = ScanGeometry(g.angle_min, step, n, g.range_min, g.range_max)
+    lo = np.full(grid.shape, params.l_prior)
+    for pose, ranges in zip(log.scan_pose, log.scan_ranges):
+        lo = integrate_scan(lo, grid, pose, ranges[::beam_stride], geometry, params)
+    return lo
+"""
+
+
+def _cell(source: str, meta: dict | None = None):  # type: ignore[no-untyped-def, type-arg]
+    import nbformat
+
+    cell = nbformat.v4.new_code_cell(source.strip("\n"))
+    if meta:
+        cell.metadata["labkit"] = meta
+    return cell
+
+
+def _graded(tmp_path, name: str, notebook: str, overrides: dict, carry: dict):  # type: ignore[no-untyped-def, type-arg]
+    """Grade, in the jail, the reference notebook with ``overrides`` and carry-over ``carry``."""
+    import nbformat
+
+    from autograder.grade import grade_notebook
+    from autograder.solve import solution_source
+    from labkit.exercises import exercises_in
+
+    module = __import__(f"solutions.{notebook[3:]}", fromlist=["_"])
+    imports = (
+        "from __future__ import annotations\nimport math\nimport numbers\nimport numpy as np\n"
+        "from labkit.grid import GridSpec\nfrom labkit.mapping import MappingParams\n"
+        "from labkit.scan import ScanGeometry\nfrom labkit.filtering import FilterParams\n"
+        "from labkit.world.log import RunLog"
+    )
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [_cell(imports), _cell("\n\n".join(carry.values()), {"carry_over": list(carry)})]
+    for ex in exercises_in(notebook):
+        source = overrides.get(ex.name) or solution_source(module, ex.name)
+        nb.cells.append(
+            _cell("from __future__ import annotations\n" + source, {"exercise": ex.name})
+        )
+    folder = tmp_path / name
+    folder.mkdir()
+    path = folder / f"{notebook}.ipynb"
+    nbformat.write(nb, path)
+    return grade_notebook(path, isolation="jail")
+
+
+def _reference(name: str) -> str:
+    from autograder.solve import solution_source
+    from labkit.exercises import get_exercise
+
+    module = __import__(f"solutions.{get_exercise(name).notebook[3:]}", fromlist=["_"])
+    return solution_source(module, name)
+
+
+def _points(result) -> dict:  # type: ignore[no-untyped-def, type-arg]
+    return {name: got for name, (got, _) in result.by_exercise().items()}
+
+
+def _carry_04(wrap: str | None = None) -> dict[str, str]:
+    return {
+        "wrap_angle": wrap or _reference("wrap_angle"),
+        "sample_motion_odometry": _reference("sample_motion_odometry"),
+    }
+
+
+def _carry_02(bresenham: str | None = None) -> dict[str, str]:
+    reference = _reference("bresenham")
+    if bresenham is not None:
+        bresenham = reference.replace("def bresenham(", "def _reference_bresenham(") + bresenham
+    return {"world_to_cell": _reference("world_to_cell"), "bresenham": bresenham or reference}
+
+
+def _assert_only_the_helper_pays(a, b, dependent: str, helper: str | None) -> None:  # type: ignore[no-untyped-def]
+    pa, pb = _points(a), _points(b)
+    assert pb[dependent] == pa[dependent], (dependent, pa, pb)
+    carried = [t for t in b.tests if t.exercise == dependent and t.carried_forward]
+    assert carried, "no test of the dependent function needed the student's helpers"
+    if helper is None:  # a carried-over helper: graded in its own notebook only
+        assert pb == pa
+    else:
+        assert pb[helper] < pa[helper]
+        assert {k: v for k, v in pb.items() if k != helper} == {
+            k: v for k, v in pa.items() if k != helper
+        }
+        assert all(helper in t.carried_forward for t in carried), [
+            t.carried_forward for t in carried
+        ]
+
+
+@pytest.mark.parametrize(
+    ("dependent", "helper"),
+    [("particle_filter_step", "ips_likelihood"), ("ips_likelihood", None)],
+)
+def test_notebook_04_one_wrong_helper_costs_only_its_own_points(
+    tmp_path, dependent, helper
+) -> None:  # type: ignore[no-untyped-def]
+    base = {"particle_filter_step": STEP_WITH_HELPERS, "ips_likelihood": IPS_WITH_WRAP}
+    a = _graded(tmp_path, "a", "04_particle_filter", base, _carry_04())
+    if helper == "ips_likelihood":
+        b = _graded(
+            tmp_path,
+            "b",
+            "04_particle_filter",
+            base | {"ips_likelihood": IPS_SIGMA_NOT_SQUARED},
+            _carry_04(),
+        )
+    else:  # ips_likelihood over a wrong carried-over wrap_angle
+        b = _graded(tmp_path, "b", "04_particle_filter", base, _carry_04(WRAP_TO_0_2PI))
+    _assert_only_the_helper_pays(a, b, dependent, helper)
+
+
+@pytest.mark.parametrize(
+    ("dependent", "helper"), [("integrate_scan", None), ("build_map", "integrate_scan")]
+)
+def test_notebook_02_one_wrong_helper_costs_only_its_own_points(
+    tmp_path, dependent, helper
+) -> None:  # type: ignore[no-untyped-def]
+    base = {"integrate_scan": SCAN_WITH_HELPERS, "build_map": BUILD_WITH_HELPERS}
+    a = _graded(tmp_path, "a", "02_occupancy_mapping", base, _carry_02())
+    if helper == "integrate_scan":  # never clamped
+        wrong = SCAN_WITH_HELPERS.replace(
+            "return np.clip(out, params.l_min, params.l_max)", "return out"
+        )
+        b = _graded(
+            tmp_path, "b", "02_occupancy_mapping", base | {"integrate_scan": wrong}, _carry_02()
+        )
+    else:  # integrate_scan over a wrong carried-over bresenham
+        b = _graded(tmp_path, "b", "02_occupancy_mapping", base, _carry_02(BRESENHAM_WITHOUT_END))
+    _assert_only_the_helper_pays(a, b, dependent, helper)

@@ -241,7 +241,8 @@ def test_stubs_score_zero_not_implemented(notebook: str, tmp_path: Path, isolati
         minimal_notebook(notebook, stubs, carry_over=carry), tmp_path, isolation=isolation
     )
     assert result.total == 0
-    assert result.max_total == sum(e.points for e in exercises_in(notebook))
+    assert result.max_total == sum(e.points for e in exercises_in(notebook) if not e.bonus)
+    assert result.max_bonus == sum(e.points for e in exercises_in(notebook) if e.bonus)
     assert {t.message for t in result.tests} == {"not implemented yet"}
     assert result.cell_errors == []
 
