@@ -26,7 +26,6 @@ Examples
 
 from __future__ import annotations
 
-import ast
 import contextlib
 import dataclasses
 import io
@@ -45,6 +44,7 @@ from autograder.cells import Place
 from autograder.intake import MAX_NOTEBOOK_MB, TRUSTED_SECONDS, load_notebook, time_budget
 from autograder.jail import Jail, JailHost, Limits, jail_namespace
 from autograder.notebook import CellError, NotebookError, code_of, run_notebook
+from autograder.places import CodeCells, defined_exercises
 from autograder.plugin import GradingSession, TestOutcome
 from labkit.exercises import CATALOGUE, METADATA_KEY, exercises_in, get_exercise
 
@@ -194,7 +194,7 @@ def identify_notebook(
         matches = [k for k in known if stem == k or stem.startswith(k)]
         if matches:
             return max(matches, key=len)
-    counts = Counter(get_exercise(name).notebook for name in _defined_exercises(nb))
+    counts = Counter(get_exercise(name).notebook for name in defined_exercises(nb))
     ranked = counts.most_common()
     if ranked and (len(ranked) == 1 or ranked[0][1] > ranked[1][1]):
         return ranked[0][0]
@@ -203,98 +203,6 @@ def identify_notebook(
         f'{{"{METADATA_KEY}": {{"exercise": ...}}}}), its file name starts with none of '
         f"{', '.join(known)}, and it defines no exercise function unambiguously"
     )
-
-
-def _defined_exercises(nb: nbformat.NotebookNode) -> list[str]:
-    """Catalogue exercise names defined at top level by the notebook's code cells."""
-    found: list[str] = []
-    for cell in nb.cells:
-        if cell.get("cell_type") == "code":
-            found += _cell_defines(cell)
-    return list(dict.fromkeys(found))
-
-
-def _cell_defines(cell: nbformat.NotebookNode) -> list[str]:
-    """Catalogue exercise names one code cell defines at top level."""
-    names = {e.name for e in CATALOGUE}
-    try:
-        tree = ast.parse(code_of(cell))
-    except (SyntaxError, ValueError):
-        return []
-    return [
-        node.name
-        for node in tree.body
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name in names
-    ]
-
-
-# ----------------------------------------------------------------------------- where, for students
-class CodeCells:
-    """A notebook's code cells as its student sees them: ``[n]`` and the exercise of each.
-
-    ``[n]`` is what JupyterLab shows next to a code cell after *Restart Kernel and Run All
-    Cells*: its position among the non-blank code cells, from 1 (JupyterLab does not run a blank
-    cell, and it gets no number). Places reported from the jail are checked against the
-    notebook: a cell that is not a code cell of it, or a line beyond the cell's last, is no
-    place (so a submission cannot make the feedback quote a number of its choosing).
-
-    Examples
-    --------
-    >>> nb = nbformat.v4.new_notebook()
-    >>> new = nbformat.v4
-    >>> nb.cells = [new.new_markdown_cell("# 01"), new.new_code_cell("import math"),
-    ...             new.new_code_cell("  "), new.new_code_cell("def f():\\n    1 / 0")]
-    >>> nb.cells[3].metadata["labkit"] = {"exercise": "bresenham"}
-    >>> cells = CodeCells(nb)
-    >>> cells.place(3, 2)
-    Place(number=2, exercise='bresenham', line=2)
-    >>> cells.place(3, 9) is None, cells.place(0, 1) is None, cells.place(1, None)
-    (True, True, Place(number=1, exercise='', line=None))
-    """
-
-    def __init__(self, nb: nbformat.NotebookNode) -> None:
-        self._nb = nb
-        self._numbers: dict[int, tuple[int, int]] = {}  # index -> ([n], lines)
-        for index, cell in enumerate(nb.cells):
-            if cell.get("cell_type") != "code":
-                continue
-            source = cell.get("source", "")
-            source = "".join(source) if isinstance(source, list) else str(source)
-            if source.strip():
-                self._numbers[index] = (len(self._numbers) + 1, source.count("\n") + 1)
-
-    def _exercise(self, index: int) -> str:
-        cell = self._nb.cells[index]
-        tag = cell.get("metadata", {}).get(METADATA_KEY)
-        name = tag.get("exercise") if isinstance(tag, dict) else None
-        if isinstance(name, str) and name in {e.name for e in CATALOGUE}:
-            return name
-        defined = _cell_defines(cell)
-        return defined[0] if len(defined) == 1 else ""
-
-    def place(self, index: int | None, line: int | None) -> Place | None:
-        """The :class:`~autograder.cells.Place` of cell ``index`` (of the file), line ``line``."""
-        if index is None or index not in self._numbers:
-            return None
-        number, lines = self._numbers[index]
-        if line is not None and not 1 <= line <= lines:
-            return None
-        return Place(number, self._exercise(index), line)
-
-    def locate(
-        self, tests: list[TestOutcome], errors: list[CellError]
-    ) -> tuple[list[TestOutcome], dict[int, Place]]:
-        """``tests`` with their :class:`~autograder.cells.Place` filled in; the errors' places."""
-        located = [
-            dataclasses.replace(t, place=self.place(t.cell, t.line)) if t.cell is not None else t
-            for t in tests
-        ]
-        places = {}
-        for e in errors:
-            place = self.place(e.index, e.line) or self.place(e.index, None)
-            if place is not None:
-                places[e.index] = place
-        return located, places
 
 
 # ----------------------------------------------------------------------------- grading
