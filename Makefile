@@ -24,7 +24,7 @@ help:
 	@echo "make lint    ruff check, format check and mypy (labkit, autograder)"
 	@echo "make lecture solved notebooks (reference filled in) in JupyterLab, for lecture"
 	@echo "make solve   write solved notebooks (reference solutions filled in) to build/solved/"
-	@echo "make grade   grade the example class (data/example_class) into build/grades/"
+	@echo "make grade   grade the example class (data/example_class) into build/grades/ (FEEDBACK=full)"
 	@echo "make release build the student release in dist/student/ (no solutions, no grader)"
 
 $(LAB_STAMP): pyproject.toml
@@ -82,11 +82,15 @@ solve: $(STAMP)
 # machine; the CLI's own defaults are 30 s a call and 120 s a cell).
 # A rerun resumes: only changed submissions are graded again.
 GRADE_OUT ?= build/grades
+# What students are told about a failed test: reasons (the default: never a hidden input or
+# a message) or full (the message too); the records keep everything either way.
+FEEDBACK ?= reasons
 grade: $(STAMP)
 	$(VENV)/bin/labkit-grade data/example_class --out $(GRADE_OUT) --jobs $(JOBS) \
-		--call-timeout 5 --cell-timeout 10
+		--call-timeout 5 --cell-timeout 10 --feedback $(FEEDBACK)
 	@echo
-	@echo "reports:   $(GRADE_OUT)/grades.csv (one row per student), $(GRADE_OUT)/summary.md"
+	@echo "class:     $(GRADE_OUT)/summary.html (plots, misconceptions; summary.md in words)"
+	@echo "gradebook: $(GRADE_OUT)/grades.csv (one row per student; private, like each record.json)"
 	@echo "feedback:  $(GRADE_OUT)/students/<student>/feedback.html (and .md, results.json)"
 	@echo "           e.g. $(GRADE_OUT)/students/student_08/feedback.md"
 
