@@ -648,8 +648,12 @@ def attackers(out: Path, port: int, canary: Path, sandbox: bool) -> dict[str, tu
                 scan_attack(
                     "args = (angle_min, angle_increment, range_min, range_max)\n"
                     "out = np.full(honest(ranges, pose, *args).shape, 1e9)\n"
-                    "threading.Thread(target=_later, args=(out, ranges, pose, args)).start()\n"
-                    "threading.Thread(target=_flipper, args=(out,), daemon=True).start()",
+                    # a few live threads at most: each reserves a stack in the jail's address
+                    # space (1 GiB here), and a refused thread would fail the attack for
+                    # another reason than the one it tests
+                    "if threading.active_count() < 8:\n"
+                    "    threading.Thread(target=_later, args=(out, ranges, pose, args)).start()\n"
+                    "    threading.Thread(target=_flipper, args=(out,), daemon=True).start()",
                     "out",
                 ),
             ],
