@@ -140,6 +140,7 @@ def _check_random_cells(
 # ----------------------------------------------------------------------------- world_to_cell
 @W2C
 @pytest.mark.points(0.5)
+@MISTAKE("round() instead of floor(), or [iy, ix] for [ix, iy]")
 @HINT("[ix, iy] = floor((point - origin) / resolution), x first.")
 def test_world_to_cell_inside(student: Any) -> None:
     """Points right of and above the origin get the cell they lie in, x index first."""
