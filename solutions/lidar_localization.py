@@ -812,23 +812,25 @@ def _kld_resample(
 
     ``max_particles`` candidates drawn independently from the weights (``rng.random``, one
     uniform each, inverted on the cumulative weights), then, with augmented MCL, each replaced
-    by a random free pose with probability ``p_random`` (:func:`_inject`); the new set is the
-    shortest prefix of the candidates that holds at least ``kld_sample_size(k)`` particles,
-    ``k`` the bins the prefix occupies (table 8.4 draws one particle at a time and stops there;
-    with independent candidates every prefix is such a draw).
+    by a random free pose with probability ``p_random`` (:func:`_inject`). The new set is the
+    shortest prefix of the candidates that holds at least :func:`kld_sample_size` of its own
+    :func:`kld_bin_count` particles: where table 8.4, drawing one particle at a time, stops
+    (with independent candidates every prefix is such a draw). Both sides grow with the prefix
+    length ``n``, so the smallest ``n >= need(n)`` is the limit of ``n <- need(n)`` from
+    ``n = min_particles``, which never passes it: a few calls, not one per candidate.
     """
     n_max = params.max_particles
     cumulative = np.cumsum(weights)
     idx = np.searchsorted(cumulative, rng.random(n_max) * cumulative[-1], side="right")
     candidates = particles[np.minimum(idx, weights.shape[0] - 1)]
     slots = _inject(candidates, p_random, mcl_map, rng) if p_random > 0 else None
-    keys = _bin_keys(candidates, params.kld_bin)
-    first = np.zeros(n_max, dtype=np.int64)
-    first[np.unique(keys, return_index=True)[1]] = 1
-    k = np.cumsum(first)  # occupied bins among the first 1, 2, ... candidates
-    need = np.ceil(_kld_bound(k, params.kld_err, float(stats.norm.ppf(params.kld_z))))
-    need = np.clip(need, params.min_particles, n_max)
-    n = int(np.argmax(np.arange(1, n_max + 1) >= need)) + 1
+    n = params.min_particles
+    while True:  # n <= the answer at every turn; n grows strictly until it is reached
+        k = kld_bin_count(candidates[:n], params.kld_bin)
+        need = kld_sample_size(k, params.kld_err, params.kld_z, params.min_particles, n_max)
+        if need <= n:
+            break
+        n = need
     return candidates[:n], 0 if slots is None else int(slots[:n].sum())
 
 

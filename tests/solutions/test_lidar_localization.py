@@ -576,17 +576,25 @@ def test_kld_shrinks_a_converged_cloud_and_keeps_a_spread_one():
     grid, m, geometry = room()
     truth = np.array([1.2, 1.0, 0.3])
     ranges = scan_from(truth, grid, m, geometry)
-    params = MCLParams(kld=True, resample_interval=1, resample_threshold=1.0, max_beams=45)
     rng = np.random.default_rng(1)
-    tight = MCLState.start(gaussian_poses(truth, (0.02, 0.02, 0.01), 5000, rng), truth)
-    new = mcl_step(tight, truth, ranges, geometry, [0, 0, 0], m, params, rng)
-    k = kld_bin_count(new.particles, params.kld_bin)
-    assert 500 <= new.n_particles < 1000
-    assert new.n_particles >= kld_sample_size(k, 0.01, 0.99, 500, 5000)
-    spread = MCLState.start(sample_free_poses(2000, m.free, grid, rng), truth)
-    params = MCLParams(kld=True, resample_interval=1, resample_threshold=1.0,
-                       likelihood_power=0.01)  # fmt: skip
-    assert mcl_step(spread, truth, ranges, geometry, [0, 0, 0], m, params, rng).n_particles > 4000
+    counts = []
+    for std, power in [((0.02, 0.02, 0.01), 1.0), ((0.2, 0.2, 0.15), 0.05), (None, 0.01)]:
+        if std is None:
+            start = sample_free_poses(2000, m.free, grid, rng)
+        else:
+            start = gaussian_poses(truth, std, 5000, rng)
+        params = MCLParams(kld=True, resample_interval=1, resample_threshold=1.0,
+                           likelihood_power=power)  # fmt: skip
+        new = mcl_step(MCLState.start(start, truth), truth, ranges, geometry, [0, 0, 0], m,
+                       params, rng)  # fmt: skip
+        n, k = new.n_particles, kld_bin_count(new.particles, params.kld_bin)
+        assert n >= kld_sample_size(k, 0.01, 0.99, 500, 5000)
+        if 500 < n < 5000:  # the shortest such prefix of the drawn particles
+            shorter = kld_bin_count(new.particles[:-1], params.kld_bin)
+            assert n - 1 < kld_sample_size(shorter, 0.01, 0.99, 500, 5000)
+        counts.append(n)
+    tight, medium, spread = counts
+    assert 500 <= tight < 1000 and 1000 < medium < 5000 and spread > 4000
 
 
 def test_augmented_mcl_injects_random_particles_when_the_scans_stop_fitting():
@@ -663,14 +671,20 @@ GLOBAL = MCLParams(max_beams=60, kld=True, likelihood_power=0.05)
 """Global localization: the likelihood tempered (power 0.05), KLD from 5000 particles."""
 
 
-@pytest.mark.parametrize("name", ["lab_room_lidar", "office_lidar", "warehouse_lidar"])
+@pytest.mark.parametrize(
+    "name", ["lab_room_lidar", "office_lidar", "warehouse_lidar", "two_rooms_lidar"]
+)
 def test_global_localization_converges_within_15_s(name):
     """Uniform over the free cells, at most 5000 particles: within 0.3 m and 10 degrees by 15 s.
 
     Converged means within the bounds at every scan from then to the end of the run. Tempered:
     with the full likelihood of 60 beams, the first resampling keeps the few particles that
-    happen to fit best, usually not near the robot (seeds 0-9: 10, 6 and 3 of 10 runs converge
-    in the lab room, office and warehouse); with power 0.05, 10, 10 and 7 of 10.
+    happen to fit best, often not near the robot (seeds 0-9: 9, 6 and 3 of 10 runs converge in
+    the lab room, the office and the warehouse, whose layout is nearly symmetric under a half
+    turn); with power 0.05, 10, 10 and 7 of 10, in 1.5 to 9 s. In the two identical rooms the
+    filter must wait for the crate that tells them apart (seen at 10.5 s): with power 0.05 it
+    converges after it, in 7 of 10 runs by 15 s (10.0 to 14.6 s; the others at 15.5 s, 16.0 s
+    and never).
     """
     log = shipped(name)
     m = shipped_map(log.source[4:])
@@ -679,10 +693,18 @@ def test_global_localization_converges_within_15_s(name):
     t = converged_at(track, log.scan_pose)
     assert t is not None and t - log.scan_t[0] <= 15.0
     assert track.n_particles.max() <= 5000
+    notes = log.metadata.get("notes", {})
+    if "symmetry_broken_t" in notes:  # not before the scans could tell the rooms apart
+        assert t - log.scan_t[0] >= notes["symmetry_broken_t"]
 
 
 def test_kld_drops_below_1000_particles_within_5_s_of_convergence():
-    """Global localization with KLD and the untempered likelihood, in the lab room."""
+    """Global localization with KLD and the untempered likelihood, in the lab room.
+
+    Untempered: the power 0.05 that global localization needs keeps the converged cloud wide
+    (1200 to 2500 particles, seeds 0-9); untempered, every converged run (9 of 10 in the lab
+    room, 6 in the office, 3 in the warehouse) is down to 500 within 5 s.
+    """
     log = shipped("lab_room_lidar")
     m = shipped_map("lab_room")
     rng = np.random.default_rng(0)
@@ -725,7 +747,8 @@ def test_augmented_mcl_recovers_from_a_kidnapping_and_plain_mcl_does_not():
     """Lab room: carried at 15 s to where the robot was at 35 s (2.4 m away, facing back).
 
     Plain and augmented MCL, same seed, both tracking before; only augmented MCL is within 0.3 m
-    and 10 degrees again within 15 s and stays so (seeds 0-2: 5.0, 5.0 and 3.3 s).
+    and 10 degrees again within 15 s and stays so (seeds 0-9: augmented 10 of 10, in 2.0 to
+    5.8 s; plain 0 of 10; the same kidnapping in the office, 15 s to 45 s: augmented 3 of 10).
     """
     log, t_kidnap = kidnapped(shipped("lab_room_lidar"), 15.0, 35.0)
     jump = np.hypot(*(log.scan_pose[log.scan_t >= t_kidnap][0, :2] - log.scan_pose[149, :2]))
@@ -740,6 +763,28 @@ def test_augmented_mcl_recovers_from_a_kidnapping_and_plain_mcl_does_not():
         before = (track.t > 2.0) & (track.t < t_kidnap)
         e_pos, _ = track.error(log.scan_pose)
         assert e_pos[before].max() < 0.3
+        t = converged_at(track, log.scan_pose)
+        recovered[augmented] = t is not None and t - t_kidnap <= 15.0
+    assert recovered == {False: False, True: True}
+
+
+def test_augmented_mcl_recovers_on_the_shipped_kidnap_run():
+    """office_kidnap_lidar: carried at 15 s from the south-west room to the north-east one.
+
+    Seeds 0-9: augmented MCL back within 0.3 m and 10 degrees (and staying so) within 15 s in
+    7 of 10 runs (5.0 to 12.0 s; the others at 16.3 s, 18.1 s and never), plain MCL in none.
+    """
+    log = shipped("office_kidnap_lidar")
+    t_kidnap = log.metadata["kidnaps"][0]["t"]
+    m = shipped_map("office")
+    recovered = {}
+    for augmented in (False, True):
+        rng = np.random.default_rng(0)
+        start = gaussian_poses(log.scan_pose[0], (0.3, 0.3, 0.2), 2000, rng)
+        params = MCLParams(max_beams=60, kld=True, augmented=augmented)
+        track = run_mcl(log, m, start, params, rng)
+        e_pos, _ = track.error(log.scan_pose)
+        assert e_pos[(track.t > 2.0) & (track.t < t_kidnap)].max() < 0.3
         t = converged_at(track, log.scan_pose)
         recovered[augmented] = t is not None and t - t_kidnap <= 15.0
     assert recovered == {False: False, True: True}
