@@ -9,6 +9,7 @@ from benchmarks import (  # noqa: E402
     bench_filter,
     bench_grade,
     bench_mapping,
+    bench_mcl,
     bench_world,
 )
 
@@ -16,5 +17,6 @@ if __name__ == "__main__":
     bench_world.main()
     bench_mapping.main()
     bench_filter.main()
+    bench_mcl.main()
     bench_grade.main()
     bench_demos.main()
