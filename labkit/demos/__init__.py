@@ -20,6 +20,10 @@ demonstrate as a parameter: the student's own, or the reference in a lecture.
 * :mod:`~labkit.demos.motion_clouds`, :mod:`~labkit.demos.resampling_wheel`,
   :mod:`~labkit.demos.tracking`: sample clouds of a motion model, the resampling wheel, a
   particle filter tracking a recorded run (notebooks 03-04).
+* :mod:`~labkit.demos.global_localization`: lidar Monte Carlo localization from a uniform
+  start, and the kidnapped robot (notebook 05; its model
+  :mod:`~labkit.demos.localization_model`, picture :mod:`~labkit.demos.localization_view` and
+  played run :mod:`~labkit.demos.kidnap`).
 """
 
 from labkit.demos.bresenham_explorer import (
@@ -46,8 +50,12 @@ __all__ = [
     "mapping_player",
 ]
 
-# Notebooks 03-04 (motion models, particle filter): sample clouds, the resampling wheel and live
-# tracking on a recorded run, each taking the function(s) to demonstrate as parameters.
+# Notebooks 03-05 (motion models, particle filter, lidar MCL): sample clouds, the resampling
+# wheel, live tracking, global localization and the kidnapped robot on recorded runs, each taking
+# the function(s) to demonstrate as parameters.
+from labkit.demos.global_localization import GlobalLocalizationWidget, global_localization_demo
+from labkit.demos.kidnap import Kidnap, PlayedRun
+from labkit.demos.localization_model import GlobalLocalization, LocalizationHistory
 from labkit.demos.motion_clouds import MotionClouds, MotionCloudsWidget, motion_clouds
 from labkit.demos.resampling_wheel import (
     ResamplingWheel,
@@ -67,4 +75,13 @@ __all__ += [
     "motion_clouds",
     "resampling_wheel_demo",
     "tracking_demo",
+]
+
+__all__ += [  # notebook 05 (lidar MCL): global localization and the kidnapped robot
+    "GlobalLocalization",
+    "GlobalLocalizationWidget",
+    "Kidnap",
+    "LocalizationHistory",
+    "PlayedRun",
+    "global_localization_demo",
 ]
