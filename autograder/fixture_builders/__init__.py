@@ -21,7 +21,10 @@ module                     writes
                            and build_map, the maps of typical mistakes, logodds_to_prob values
 ``particle_filter``        ``particle_filter.derived.json``: expected values of notebook 04's
                            fixed cases, ips_likelihood's mistakes
-``encoding``               (the JSON format the three share)
+``lidar_localization``     ``lidar_localization.derived.json``: notebook 05's distances,
+                           log-likelihoods (the model beam by beam: ``lidar_scans``), KLD
+                           bounds, filter steps, and their typical mistakes
+``encoding``               (the JSON format they share)
 =========================  ==============================================================
 """
 
@@ -31,7 +34,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from autograder.fixture_builders import grids_and_bresenham, occupancy_mapping, particle_filter
+from autograder.fixture_builders import (
+    grids_and_bresenham,
+    lidar_localization,
+    occupancy_mapping,
+    particle_filter,
+)
 from autograder.fixture_builders.encoding import render
 from labkit.data import FIXTURES_DIR
 
@@ -41,6 +49,7 @@ BUILDERS: dict[str, Callable[[], dict[str, Any]]] = {
     "grids_and_bresenham": grids_and_bresenham.build,
     "occupancy_mapping": occupancy_mapping.build,
     "particle_filter": particle_filter.build,
+    "lidar_localization": lidar_localization.build,
 }
 """One builder per notebook with a derived fixture, by the fixture's name."""
 

@@ -16,6 +16,7 @@ builder. A function that calls the student's other exercises is checked after th
 
 from labkit.checks import (
     grids_and_bresenham,  # noqa: F401  (registers the checks of notebook 01)
+    lidar_localization,  # noqa: F401  (registers the checks of notebook 05)
     motion_models,  # noqa: F401  (registers the checks of notebook 03)
     occupancy_mapping,  # noqa: F401  (registers the checks of notebook 02)
     particle_filter,  # noqa: F401  (registers the checks of notebook 04)
