@@ -10,15 +10,20 @@ first and, if it fails, once more with the student's own helpers. A function tha
 the student's helpers.
 
 A composition (:func:`particle_filter_step`, :func:`integrate_scan`, :func:`build_map`,
-:func:`ips_likelihood`) is the reference algorithm written as calls of its helpers, in the
-order and with the random streams the stub's contract gives. With the reference's helpers it
-returns what the reference returns (``tests/autograder/test_carry_forward.py`` checks it); with
-the student's helpers it returns what a correct dependent function returns on top of them.
+:func:`ips_likelihood`, :func:`mcl_step`) is the reference algorithm written as calls of its
+helpers, in the order and with the random streams the stub's contract gives. With the
+reference's helpers it returns what the reference returns (``tests/autograder/
+test_carry_forward.py`` checks it); with the student's helpers it returns what a correct
+dependent function returns on top of them.
 
 The student's helpers are called through :class:`autograder.plugin.StudentFunction` (in the
 jail when there is one), on copies; a ``numpy.random.Generator`` argument comes back as the
 helper left it and is advanced in place, so a composition draws the same random numbers the
 student's own dependent function would.
+
+One file of some 500 lines: the compositions, the helpers' two sources and the pytest hook that
+runs a test again with the student's helpers are one mechanism, which the hidden tests of every
+notebook import as one module (``cf.<exercise>``).
 
 Examples
 --------
@@ -44,6 +49,7 @@ import pytest
 from numpy.typing import NDArray
 
 from labkit.exercises import get_exercise
+from labkit.localization import MCLState, beam_indices
 from labkit.scan import ScanGeometry
 
 __all__ = [
@@ -53,6 +59,7 @@ __all__ = [
     "build_map",
     "integrate_scan",
     "ips_likelihood",
+    "mcl_step",
     "particle_filter_step",
     "reference_helpers",
     "student_helpers",
@@ -339,6 +346,134 @@ def build_map(h: Helpers, log: Any, grid: Any, params: Any, beam_stride: int = 1
             dtype=np.float64,
         )
     return lo
+
+
+def _wrap(angle: float) -> float:
+    """An angle wrapped to ``[-pi, pi)``."""
+    wrapped = angle - 2.0 * math.pi * math.floor((angle + math.pi) / (2.0 * math.pi))
+    return wrapped - 2.0 * math.pi if wrapped >= math.pi else wrapped
+
+
+def _inject(h: Helpers, particles: FloatArray, p_random: float, mcl_map: Any, rng: Any) -> None:
+    """Replace each particle by ``h.sample_free_poses`` with probability ``p_random``, in place."""
+    slots = np.less(rng.random(particles.shape[0]), p_random)
+    m = int(slots.sum())
+    if m:
+        particles[slots] = np.asarray(
+            h.sample_free_poses(m, mcl_map.free, mcl_map.grid, rng), dtype=np.float64
+        )
+
+
+def _kld_set(
+    h: Helpers,
+    moved: FloatArray,
+    w: FloatArray,
+    p_random: float,
+    mcl_map: Any,
+    params: Any,
+    rng: Any,
+) -> FloatArray:
+    """KLD-sampling's new set: the shortest prefix of candidates that ``h``'s bound allows."""
+    n_max = params.max_particles
+    cumulative = np.cumsum(w)
+    idx = np.searchsorted(cumulative, rng.random(n_max) * cumulative[-1], side="right")
+    candidates = moved[np.minimum(idx, w.shape[0] - 1)]
+    if p_random > 0:
+        _inject(h, candidates, p_random, mcl_map, rng)
+    n = params.min_particles
+    while n < n_max:  # n <- need(n) from min_particles: the first n with need(n) <= n
+        k = h.kld_bin_count(candidates[:n], params.kld_bin)
+        need = int(h.kld_sample_size(k, params.kld_err, params.kld_z, params.min_particles, n_max))
+        if need <= n:
+            break
+        n = min(need, n_max)
+    out: FloatArray = candidates[:n]
+    return out
+
+
+def mcl_step(
+    h: Helpers,
+    state: Any,
+    odom_now: Any,
+    ranges: Any,
+    geometry: Any,
+    laser_pose: Any,
+    mcl_map: Any,
+    params: Any,
+    rng: np.random.Generator,
+) -> Any:
+    """One step of lidar MCL (notebook 05, AMCL's), written as calls of its helpers.
+
+    Unless forced, nothing happens before the odometry moved ``update_min_d`` or turned
+    ``update_min_a``. Then ``h.sample_motion_odometry`` (the motion noise first from ``rng``),
+    weights ``w * exp(h.scan_log_likelihood(...))`` normalised in log space, the per-beam
+    average likelihood into ``h.augmented_mcl_update``, and, when the interval allows and the
+    effective sample size is below the threshold, resampling: ``h.low_variance_resample`` or
+    KLD's draws (``rng.random(max_particles)``) sized by ``h.kld_bin_count`` and
+    ``h.kld_sample_size``, with ``h.sample_free_poses`` injected (augmented MCL).
+
+    Parameters
+    ----------
+    h : Helpers
+        Supplies the helpers named above.
+    state, odom_now, ranges, geometry, laser_pose, mcl_map, params, rng
+        As ``mcl_step`` (notebook 05).
+
+    Returns
+    -------
+    labkit.localization.MCLState
+        The new state (``state`` itself when the step does not update).
+    """
+    odom = np.asarray(odom_now, dtype=np.float64)
+    r = np.asarray(ranges, dtype=np.float64)
+    dx, dy = float(odom[0] - state.odom[0]), float(odom[1] - state.odom[1])
+    turn = abs(_wrap(float(odom[2] - state.odom[2])))
+    if not (
+        state.force_update
+        or math.hypot(dx, dy) >= params.update_min_d
+        or turn >= params.update_min_a
+    ):
+        return state
+    moved = np.asarray(
+        h.sample_motion_odometry(state.particles, state.odom, odom, params.alphas, rng),
+        dtype=np.float64,
+    )
+    ll = np.asarray(
+        h.scan_log_likelihood(
+            moved, r, geometry, laser_pose, mcl_map.distance, mcl_map.grid, params
+        ),
+        dtype=np.float64,
+    )
+    with np.errstate(divide="ignore"):
+        log_prior = np.log(state.weights)
+    log_w = ll + log_prior
+    w = np.exp(log_w - log_w.max())
+    w /= w.sum()
+    used = r[beam_indices(geometry.n_beams, params.max_beams)]
+    with np.errstate(invalid="ignore"):
+        m = int(
+            np.sum(np.isfinite(used) & (used >= geometry.range_min) & (used < geometry.range_max))
+        )
+    slow, fast, p_random = state.w_slow, state.w_fast, 0.0
+    if m:  # the weighted average of each particle's per-beam likelihood
+        x = log_prior + ll / (params.likelihood_power * m)
+        top = float(x.max())
+        w_avg = math.exp(top) * float(np.exp(x - top).sum())
+        new = h.augmented_mcl_update(slow, fast, w_avg, params.alpha_slow, params.alpha_fast)
+        slow, fast, p_random = (float(v) for v in new)
+    if not params.augmented:
+        p_random = 0.0
+    n, updates = w.shape[0], state.updates_since_resample + 1
+    if updates < params.resample_interval or 1.0 / np.dot(w, w) >= params.resample_threshold * n:
+        return MCLState(moved, w, odom, False, updates, slow, fast)
+    if params.kld:
+        particles = _kld_set(h, moved, w, p_random, mcl_map, params, rng)
+    else:
+        particles = moved[np.asarray(h.low_variance_resample(w, rng), dtype=np.intp)]
+        if p_random > 0:
+            _inject(h, particles, p_random, mcl_map, rng)
+    size = particles.shape[0]
+    return MCLState(particles, np.full(size, 1.0 / size), odom, False, 0, slow, fast)
 
 
 # ----------------------------------------------------------------------------- the plugin part
