@@ -48,6 +48,7 @@ import numpy as np
 from labkit.demos import (
     bresenham_explorer,
     drive_demo,
+    global_localization_demo,
     mapping_player,
     motion_clouds,
     resampling_wheel_demo,
@@ -58,6 +59,7 @@ from labkit.mapping import MappingParams
 from labkit.world import load_log
 from labkit.world.make_logs import LOGS_DIR
 from solutions import grids_and_bresenham as gb
+from solutions import lidar_localization as ll
 from solutions import motion_models as mm
 from solutions import occupancy_mapping as om
 from solutions import particle_filter as pf
@@ -65,6 +67,8 @@ from solutions import particle_filter as pf
 lidar_run = load_log(LOGS_DIR / "lab_room_lidar.npz")
 kinect_run = load_log(LOGS_DIR / "lab_room_kinect.npz")
 fast_run = load_log(LOGS_DIR / "lab_room_fast.npz")
+two_rooms_run = load_log(LOGS_DIR / "two_rooms_lidar.npz")
+two_rooms_map = ll.world_map("two_rooms")
 small_grid = GridSpec.covering(-3.0, -2.0, 6.0, 5.5, resolution=0.1)
 few_w = np.random.default_rng(4).dirichlet(np.ones(15))
 """
@@ -84,6 +88,10 @@ SMALL_DEMOS: dict[str, str] = {
         "tracking_demo(fast_run, pf.particle_filter_step, pf.init_particles, pf.estimate_pose, "
         "n_particles=100)"
     ),
+    "global_localization": (
+        "global_localization_demo(two_rooms_run, two_rooms_map, ll.mcl_step, "
+        "ll.sample_free_poses, pf.estimate_pose, n_particles=1000)"
+    ),
 }
 """Each demo (by its module's name) as an expression, on small inputs (after :data:`SETUP`)."""
 
@@ -94,6 +102,7 @@ MOVES: dict[str, str] = {
     "motion_clouds": "demo.alpha_sliders[0].value = 0.5",
     "resampling_wheel": "demo.draw_slider.value = 3",
     "tracking": "demo.time.value = 5",
+    "global_localization": "demo.time.value = 20",
 }
 """One control of each demo moved, as statements on ``demo``, the demo's widget object
 (``box.demo``); each draws a new frame."""

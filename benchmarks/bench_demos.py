@@ -10,10 +10,12 @@ timed in the page, from the ``keydown`` (``mousedown``) event to the first anima
 the ``<img>`` of the demo's Output widget became the new one
 (:class:`benchmarks._jupyterlab.Change`). The drive demo's sliders only set the next command,
 so its control is the "drive 0.5 s" button (0.5 s of simulation, then a frame); the mapping
-player's scan slider moves forward one scan at a time (one ``integrate_scan`` call, a frame).
+player's scan slider moves forward one scan at a time (one ``integrate_scan`` call, a frame), and
+so does the global-localization demo's (one ``mcl_step`` call with up to 5000 particles, a frame).
 
 * ``demos.redraw_ms.<demo>`` (``<demo>`` the module: ``drive``, ``bresenham_explorer``,
-  ``mapping_player``, ``motion_clouds``, ``resampling_wheel``, ``tracking``): the median time
+  ``mapping_player``, ``motion_clouds``, ``resampling_wheel``, ``tracking``,
+  ``global_localization``): the median time
   from change to new picture, ms; ``demos.redraw_p90_ms.<demo>`` the 90th percentile;
   ``demos.roundtrip_ms.<demo>`` the median as Playwright sees it (its own messages to and from
   the browser included).
@@ -70,8 +72,12 @@ DEMOS: dict[str, str] = {
         "tracking_demo(fast_run, pf.particle_filter_step, pf.init_particles, pf.estimate_pose, "
         "n_particles=600)"
     ),
+    "global_localization": (
+        "global_localization_demo(two_rooms_run, two_rooms_map, ll.mcl_step, "
+        "ll.sample_free_poses, pf.estimate_pose)"
+    ),
 }
-"""Each demo as its notebook makes it (notebooks 00 to 04), with the reference functions (after
+"""Each demo as its notebook makes it (notebooks 00 to 05), with the reference functions (after
 :data:`benchmarks._jupyterlab.SETUP`; the tests make smaller ones, its ``SMALL_DEMOS``)."""
 
 
@@ -99,6 +105,7 @@ CONTROLS: dict[str, Control] = {
     "motion_clouds": Control("α1", ("ArrowRight", "ArrowLeft")),
     "resampling_wheel": Control("draws", ("ArrowLeft", "ArrowRight")),
     "tracking": Control("reading", ("ArrowLeft", "ArrowRight")),
+    "global_localization": Control("scan", ("ArrowRight",)),
 }
 
 
@@ -141,6 +148,11 @@ def full_draw(name: str, demo: Any) -> bytes:
     if name == "resampling_wheel":
         ax_wheel, ax_counts = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
         demo.wheel.draw(ax_wheel, ax_counts, shown=int(demo.draw_slider.value))
+        return figure_png(fig)
+    if name == "global_localization":
+        from labkit.demos.localization_view import localization_axes
+
+        demo.localization.draw(localization_axes(fig), i=int(demo.time.value))
         return figure_png(fig)
     ax = fig.add_subplot()
     if name == "drive":

@@ -92,7 +92,7 @@ class GlobalLocalizationWidget(FigureWidget):
         self.time = slider("scan", 0, 0, last, live=False)
         self.play = w.Play(value=0, min=0, max=last, step=2, interval=200)
         w.jslink((self.play, "value"), (self.time, "value"))
-        style = {"button_width": "110px"}
+        style = {"button_width": "130px"}
         p = loc.params
         self.mode = w.ToggleButtons(options=self.MODES, value=self.MODES[p.augmented], style=style)
         self.count = w.ToggleButtons(options=self.COUNTS, value=self.COUNTS[p.kld], style=style)

@@ -24,6 +24,9 @@ Two layers, each the way a student meets the demos:
    ``src`` must change. The time from key press to new image is printed, not asserted (it is
    ``make bench``'s ``demos.redraw_ms``, measured for all six demos by
    ``benchmarks/bench_demos.py`` with the same machinery, :mod:`benchmarks._jupyterlab`).
+   Notebook 05's global-localization demo gets a notebook of its own: its scan slider moved by
+   key, its kidnap button and a toggle clicked, each a new image, and its status line saying
+   what the kidnap did (``-k global`` runs it with the kernel layer's tests of that demo).
 """
 
 from __future__ import annotations
@@ -130,6 +133,19 @@ DEMOS: dict[str, Demo] = {
         moved_model="IntSliderModel",
         moved_description="reading",
         moved_value=5,
+    ),
+    "global_localization": Demo(
+        controls={
+            "IntSliderModel": 2,
+            "PlayModel": 1,
+            "ToggleButtonsModel": 3,
+            "ButtonModel": 1,
+            "LabelModel": 1,
+            "OutputModel": 1,
+        },
+        moved_model="IntSliderModel",
+        moved_description="scan",
+        moved_value=20,
     ),
 }
 
@@ -404,4 +420,86 @@ def test_widgets_run_in_jupyterlab_in_chromium(chromium: str, lab: browser.Lab, 
             "change -> new image (in the page): x1 slider "
             + ", ".join(map(ms, int_steps))
             + f" ms; α1 slider {ms(float_step)} ms; button {ms(click)} ms"
+        )
+
+
+# ----------------------------------------------------------------------------- layer 2: notebook 05
+@pytest.fixture(scope="module")
+def global_lab(chromium: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[browser.Lab]:
+    """JupyterLab serving a notebook of the global-localization demo alone (cell 1)."""
+    nb = browser.notebook_of([browser.SETUP, browser.demo_cell("global_localization")])
+    try:
+        with browser.jupyterlab(nb, tmp_path_factory.mktemp("global-lab")) as lab:
+            yield lab
+    except browser.LabError as exc:
+        pytest.fail(str(exc))
+
+
+def test_global_localization_runs_in_jupyterlab_in_chromium(
+    chromium: str, global_lab: browser.Lab, capsys
+) -> None:
+    """The scan slider by key, the kidnap button and a toggle by mouse: each a new frame.
+
+    The status line must then say what the kidnap did (the filter is not told), and after the
+    toggle restarted the filter that the played run is still the kidnapped one; the scan
+    readout moves on to the scan after the carry.
+    """
+    from playwright.sync_api import Error as PlaywrightError
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        try:
+            chrome = browser.launch_chromium(pw, chromium)
+        except PlaywrightError as exc:
+            skip_or_fail(f"Playwright could not start {chromium}: {str(exc).splitlines()[0]}")
+        try:
+            page = chrome.new_page(viewport={"width": 1400, "height": 1000})
+            page.set_default_timeout(browser.WAIT_MS)
+            try:
+                browser.open_and_run_all(page, global_lab.url, [1])
+            except PlaywrightError as exc:
+                shot = global_lab.log.parent / "failed.png"
+                page.screenshot(path=str(shot))
+                pytest.fail(f"{exc}\nscreenshot: {shot}\nserver log:\n{global_lab.log_tail()}")
+            cell = page.locator(".jp-CodeCell").nth(1)
+            out = cell.locator(".jp-OutputArea-output")
+            assert out.locator(":scope > .jupyter-widgets.widget-vbox").count() == 1
+            assert cell.locator(".widget-slider").count() == 2  # scan, particles
+            assert cell.locator(".widget-toggle-buttons").count() == 3
+            assert cell.locator(".widget-output img").count() == 1
+            browser.wait_until_idle(page)
+            scan = browser.slider_in(page, 1, "scan")
+            readout = scan.locator(".widget-readout")
+            assert readout.inner_text().strip() == "0"
+            steps = []
+            for expected in ("1", "2"):
+                handle = scan.locator(".noUi-handle")
+                steps.append(browser.press_and_time(page, 1, handle, "ArrowRight"))
+                assert readout.inner_text().strip() == expected
+            browser.wait_until_idle(page)
+            kidnap = browser.click_and_time(page, 1, cell.get_by_role("button", name="kidnap"))
+            cell.locator(".widget-label", has_text="the filter is not told").wait_for()
+            assert readout.inner_text().strip() == "3"  # the scan after the carry
+            browser.wait_until_idle(page)
+            toggle = cell.get_by_role("button", name="known start")  # a new picture, unlike
+            restart = browser.click_and_time(page, 1, toggle)  # augmented MCL's at scan 3
+            label = cell.locator(".widget-label", has_text="error")
+            label.wait_for()
+            assert "kidnapped after t = 0.2 s" in label.inner_text()  # the restart kept it
+            assert "not implemented" not in cell.inner_text()
+            shot = global_lab.log.parent / "global_localization.png"
+            page.screenshot(path=str(shot))
+        finally:
+            chrome.close()
+    for change in (*steps, kidnap, restart):
+        assert 0 < change.seconds <= change.roundtrip + 0.05
+
+    def ms(change: browser.Change) -> str:
+        return f"{1e3 * change.seconds:.0f}"
+
+    with capsys.disabled():
+        print(
+            "\nJupyterLab + Chromium, global localization: change -> new image (in the page): "
+            f"scan slider {', '.join(map(ms, steps))} ms; kidnap {ms(kidnap)} ms; "
+            f"start toggle (the filter run again) {ms(restart)} ms; screenshot {shot}"
         )
