@@ -125,17 +125,23 @@ class GlobalLocalizationWidget(FigureWidget):
         loc.start = "known" if self.start.value == self.STARTS[1] else "global"
 
     def carry(self) -> None:
-        """The kidnap button: carry the robot after the shown scan, show the next scan."""
+        """The kidnap button: carry the robot after the shown scan, show the next scan.
+
+        The frame goes out before the sliders' new range (a new range makes the browser lay
+        the sliders out again, which would hold the picture back).
+        """
         at = int(self.time.value)
         kidnap = self.localization.kidnap(at)
-        last = self.localization.length - 1
+        last = self.localization.length - 1  # >= at + 1: the run goes on after the carry
         self._quiet = True
         try:
-            self.play.max = self.time.max = last
-            self.time.value = min(at + 1, last)
+            if at + 1 > self.time.max:
+                self.play.max = self.time.max = last
+            self.time.value = at + 1
         finally:
             self._quiet = False
         self.redraw()
+        self.play.max = self.time.max = last
         if self.status is not None and self.localization.missing is None:
             self.status.value = kidnap.describe(self.localization.log)
 
