@@ -109,6 +109,13 @@ class LocalizationHistory:
         return position, np.abs(normalize_angle(self.pose[:, 2] - self.truth[:, 2]))
 
 
+def _positive_int(value: object, name: str) -> int:
+    ok = isinstance(value, int | np.integer) and not isinstance(value, bool)
+    if not (ok and value >= 1):  # type: ignore[operator]
+        raise ValueError(f"GlobalLocalization: {name} must be an integer >= 1, found {value!r}")
+    return int(value)  # type: ignore[call-overload]
+
+
 def _function(fn: object, name: str) -> Callable[..., Any]:
     if not callable(fn):
         raise TypeError(f"GlobalLocalization: {name} must be a function, found {type(fn).__name__}")
@@ -178,9 +185,7 @@ class GlobalLocalization:
         self.estimate = _function(estimate, "estimate")
         self.params = DEFAULT_PARAMS if params is None else params
         self.n_particles, self.start, self.seed = n_particles, start, int(seed)
-        if isinstance(keep, bool) or not isinstance(keep, int | np.integer) or keep < 1:
-            raise ValueError(f"GlobalLocalization: keep must be an integer >= 1, found {keep!r}")
-        self.keep = int(keep)
+        self.keep = _positive_int(keep, "keep")
         self.mount = laser_mount(log)
         self._reset()
 
@@ -203,9 +208,7 @@ class GlobalLocalization:
 
     @n_particles.setter
     def n_particles(self, n: int) -> None:
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-            raise ValueError(f"n_particles must be an integer >= 1, found {n!r}")
-        self._n = int(n)
+        self._n = _positive_int(n, "n_particles")
 
     @property
     def start(self) -> str:

@@ -288,16 +288,10 @@ def test_a_step_that_returns_something_else_is_named() -> None:
 
 
 # ----------------------------------------------------------------------------- the widget
-def pixels(png: bytes) -> np.ndarray:
+def rgb(png: bytes) -> np.ndarray:
     from PIL import Image
 
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
-
-
-def full_draw(fig: Any) -> np.ndarray:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    return pixels(buf.getvalue())
 
 
 def test_moving_in_time_draws_on_the_kept_background_what_a_full_draw_shows() -> None:
@@ -305,7 +299,9 @@ def test_moving_in_time_draws_on_the_kept_background_what_a_full_draw_shows() ->
     demo = global_localization_demo(log, m, *FNS, n_particles=1000).demo
     for k in (5, 9, 40, 12):
         demo.time.value = k
-        shown, full = pixels(demo.last_png), full_draw(demo.figure)
+        everything = io.BytesIO()  # oracle: matplotlib's full draw (savefig draws every artist)
+        demo.figure.savefig(everything, format="png")
+        shown, full = rgb(demo.last_png), rgb(everything.getvalue())
         assert shown.shape == full.shape
         assert np.any(shown != full, axis=2).mean() < 1e-3, f"frame at scan {k}"
     assert demo.frames == 5 and demo.backgrounds == 1
