@@ -37,6 +37,7 @@ def draw_map(model: GlobalLocalization, axes: tuple[Axes, ...]) -> None:
     """
     from matplotlib.lines import Line2D
     from matplotlib.ticker import NullLocator
+    from matplotlib.transforms import blended_transform_factory
 
     from labkit.plotting import draw_grid
 
@@ -54,10 +55,11 @@ def draw_map(model: GlobalLocalization, axes: tuple[Axes, ...]) -> None:
         Line2D([], [], color="tab:green", lw=2, marker="o", ms=4, label="estimate"),
         Line2D([], [], ls="", marker=".", color="tab:orange", label="scan at the estimate"),
     ]
+    under = blended_transform_factory(ax_map.transAxes, ax_map.figure.transFigure)
     ax_map.legend(
-        handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=7,
-        frameon=False,
-    )  # fmt: skip
+        handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.0), bbox_transform=under,
+        ncol=4, fontsize=7, frameon=False,
+    )  # fmt: skip  # at the figure's foot, however tall the map is
     span = model.span()
     ax_err.set(xlim=span, yscale="log", ylim=(0.01, math.hypot(x1 - x0, y1 - y0)))
     ax_n.set(xlim=span, ylim=(0.0, model.count_limit()))
@@ -135,6 +137,6 @@ def localization_axes(fig: Figure) -> tuple[Axes, ...]:
     The time axes share their limits but are not ``sharex``-linked: a linked axes costs every
     artist added to it a walk over its siblings.
     """
-    grid = fig.add_gridspec(3, 2, width_ratios=[2.0, 1.0], left=0.055, right=0.985, bottom=0.13,
+    grid = fig.add_gridspec(3, 2, width_ratios=[2.0, 1.0], left=0.055, right=0.985, bottom=0.17,
                             top=0.93, wspace=0.2, hspace=0.12)  # fmt: skip
     return (fig.add_subplot(grid[:, 0]), *(fig.add_subplot(grid[k, 1]) for k in range(3)))
