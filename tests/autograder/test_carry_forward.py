@@ -13,16 +13,21 @@ import math
 import numpy as np
 import pytest
 
+import solutions.lidar_localization as mcl_ref
 import solutions.motion_models as motion_ref
 import solutions.occupancy_mapping as mapping_ref
 import solutions.particle_filter as pf_ref
+from autograder import boundary
 from autograder import carry_forward as cf
 from autograder.plugin import Student
 from labkit.filtering import FilterParams
 from labkit.grid import GridSpec
+from labkit.localization import MCLParams, MCLState, gaussian_poses
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
+from labkit.world import load_log
 from labkit.world.log import RunLog
+from labkit.world.make_logs import LOGS_DIR
 
 REF = cf.reference_helpers()
 
@@ -118,6 +123,106 @@ def test_build_map_composition_is_the_reference(stride: int) -> None:
     got = cf.build_map(REF, log, grid, MappingParams(), beam_stride=stride)
     want = mapping_ref.build_map(log, grid, MappingParams(), beam_stride=stride)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- notebook 05
+@pytest.fixture(scope="module")
+def lab_room() -> tuple[RunLog, object]:
+    """The lab room's lidar run and its map."""
+    return load_log(LOGS_DIR / "lab_room_lidar.npz"), mcl_ref.world_map("lab_room")
+
+
+def _same_state(a: MCLState, b: MCLState) -> bool:
+    return (
+        np.array_equal(a.particles, b.particles)
+        and np.array_equal(a.weights, b.weights)
+        and np.array_equal(a.odom, b.odom)
+        and (a.force_update, a.updates_since_resample) == (b.force_update, b.updates_since_resample)
+        and (a.w_slow, a.w_fast) == (b.w_slow, b.w_fast)
+    )
+
+
+MCL_SETTINGS = {
+    "amcl": MCLParams(),
+    "augmented": MCLParams(augmented=True, alpha_fast=0.5, resample_interval=1),
+    "kld": MCLParams(kld=True, min_particles=100, max_particles=1500),
+    "kld_augmented": MCLParams(
+        kld=True, augmented=True, alpha_fast=0.5, min_particles=100, max_particles=1500
+    ),
+    "tempered_60_beams": MCLParams(max_beams=60, likelihood_power=0.4, resample_threshold=0.9),
+}
+
+
+@pytest.mark.parametrize("setting", sorted(MCL_SETTINGS))
+def test_mcl_step_composition_is_the_reference(setting: str, lab_room) -> None:  # type: ignore[no-untyped-def]
+    """Step after step of a run, from a state whose averages make augmented MCL inject."""
+    log, world = lab_room
+    params = MCL_SETTINGS[setting]
+    rng = np.random.default_rng(21)
+    start = gaussian_poses(log.scan_pose[0], (0.4, 0.4, 0.3), 300, rng)
+    ours = theirs = MCLState(start, np.full(300, 1 / 300), log.scan_odom_pose[0], True, 0, 4.0, 4.0)
+    resampled = injected = 0
+    for i in range(0, log.n_scans, 3):
+        args = (log.scan_odom_pose[i], log.scan_ranges[i], log.scan_geometry, np.zeros(3), world)
+        mine = cf.mcl_step(REF, ours, *args, params, np.random.default_rng(i))
+        want = mcl_ref.mcl_step(theirs, *args, params, np.random.default_rng(i))
+        assert (mine is ours) == (want is theirs), i
+        assert _same_state(mine, want), i
+        if mine is not ours and mine.updates_since_resample == 0:
+            resampled += 1
+            injected += int(np.sum(~np.isin(mine.particles[:, 0], ours.particles[:, 0])))
+        ours, theirs = mine, want
+    assert resampled >= 3, "the run hardly resamples: the comparison is weak"
+    if params.augmented:
+        assert injected > 0, "augmented MCL injected nothing: the comparison is weak"
+
+
+def test_mcl_step_composition_uses_every_helper_and_the_stream(lab_room) -> None:  # type: ignore[no-untyped-def]
+    """A student's helpers are called, in order, and a wrong one changes the step."""
+    log, world = lab_room
+    calls: list[str] = []
+
+    def recorded(name: str, wrong: bool = False):  # type: ignore[no-untyped-def]
+        fn = getattr(mcl_ref, name)
+
+        def call(*args, **kwargs):  # type: ignore[no-untyped-def]
+            calls.append(name)
+            if wrong:  # sigma used where sigma squared goes: a typical mistake
+                args = (*args[:-1], MCLParams(sigma_hit=math.sqrt(args[-1].sigma_hit)))
+            return fn(*args, **kwargs)
+
+        call.__name__ = name
+        return call
+
+    names = [
+        "sample_motion_odometry",
+        "scan_log_likelihood",
+        "augmented_mcl_update",
+        "low_variance_resample",
+        "sample_free_poses",
+        "kld_bin_count",
+        "kld_sample_size",
+    ]
+    namespace = {name: recorded(name) for name in names}
+    start = gaussian_poses(log.scan_pose[0], (0.4, 0.4, 0.3), 200, np.random.default_rng(2))
+    state = MCLState(start, np.full(200, 1 / 200), log.scan_odom_pose[0], True, 1, 6.0, 6.0)
+    scan = (log.scan_odom_pose[0], log.scan_ranges[0], log.scan_geometry, np.zeros(3), world)
+    for params, unused in (
+        (
+            MCLParams(kld=True, augmented=True, min_particles=50, max_particles=800),
+            {"low_variance_resample"},
+        ),
+        (MCLParams(augmented=True), {"kld_bin_count", "kld_sample_size"}),
+    ):
+        calls.clear()
+        h = cf.student_helpers(Student(namespace))
+        mine = cf.mcl_step(h, state, *scan, params, np.random.default_rng(4))
+        assert calls[:3] == names[:3] and set(calls) == set(names) - unused, calls
+        assert _same_state(mine, mcl_ref.mcl_step(state, *scan, params, np.random.default_rng(4)))
+    namespace["scan_log_likelihood"] = recorded("scan_log_likelihood", wrong=True)
+    h = cf.student_helpers(Student(namespace))
+    other = cf.mcl_step(h, state, *scan, params, np.random.default_rng(4))
+    assert not _same_state(other, mine), "the wrong scan likelihood made no difference"
 
 
 def test_student_helpers_are_used_and_advance_the_generator() -> None:
@@ -410,7 +515,8 @@ def _graded(tmp_path, name: str, notebook: str, overrides: dict, carry: dict):  
         "from __future__ import annotations\nimport math\nimport numbers\nimport numpy as np\n"
         "from labkit.grid import GridSpec\nfrom labkit.mapping import MappingParams\n"
         "from labkit.scan import ScanGeometry\nfrom labkit.filtering import FilterParams\n"
-        "from labkit.world.log import RunLog"
+        "from labkit.world.log import RunLog\nfrom scipy import ndimage, stats\n"
+        "from labkit.localization import MCLMap, MCLParams, MCLState, beam_indices"
     )
     nb = nbformat.v4.new_notebook()
     nb.cells = [_cell(imports), _cell("\n\n".join(carry.values()), {"carry_over": list(carry)})]
@@ -508,4 +614,69 @@ def test_notebook_02_one_wrong_helper_costs_only_its_own_points(
         )
     else:  # integrate_scan over a wrong carried-over bresenham
         b = _graded(tmp_path, "b", "02_occupancy_mapping", base, _carry_02(BRESENHAM_WITHOUT_END))
+    _assert_only_the_helper_pays(a, b, dependent, helper)
+
+
+# notebook 05: the step written with its helpers and the wrong scan model come from the hidden
+# tests' matrix (tests/autograder/test_hidden_05.py, loaded by path)
+needs_jail_types = pytest.mark.xfail(
+    not {"MCLParams", "MCLState", "MCLMap"} <= set(boundary.VALUE_TYPES),
+    reason="autograder/boundary.py does not carry MCLParams, MCLState and MCLMap yet",
+    strict=True,
+)
+MOTION_SWAPPED = """
+def sample_motion_odometry(poses, odom_prev, odom_now, alphas, rng):
+    out = _reference_motion(poses, odom_prev, odom_now, alphas, rng)
+    dx, dy = out[:, 0] - poses[:, 0], out[:, 1] - poses[:, 1]
+    out[:, 0], out[:, 1] = poses[:, 0] + dy, poses[:, 1] + dx  # the seed's x += d sin(theta)
+    return out
+"""
+
+
+def _matrix_05():  # type: ignore[no-untyped-def]
+    import importlib.util
+    import warnings
+    from pathlib import Path
+
+    path = Path(__file__).with_name("test_hidden_05.py")
+    spec = importlib.util.spec_from_file_location("_matrix_05", path)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", pytest.PytestUnknownMarkWarning)
+        spec.loader.exec_module(module)
+    return module
+
+
+def _carry_05(motion: str | None = None) -> dict[str, str]:
+    reference = _reference("sample_motion_odometry")
+    if motion is not None:
+        motion = reference.replace("def sample_motion_odometry(", "def _reference_motion(") + motion
+    return {
+        "sample_motion_odometry": motion or reference,
+        "low_variance_resample": _reference("low_variance_resample"),
+        "estimate_pose": _reference("estimate_pose"),
+    }
+
+
+@needs_jail_types
+@pytest.mark.parametrize(
+    ("dependent", "helper"),
+    [("mcl_step", "scan_log_likelihood"), ("mcl_step", "kld_bin_count"), ("mcl_step", None)],
+)
+def test_notebook_05_one_wrong_helper_costs_only_its_own_points(
+    tmp_path, dependent, helper
+) -> None:  # type: ignore[no-untyped-def]
+    m05 = _matrix_05()
+    base = {"mcl_step": m05.step_variant()}
+    nb = "05_lidar_localization"
+    a = _graded(tmp_path, "a", nb, base, _carry_05())
+    if helper is None:  # a wrong carried-over motion model: graded in notebook 03 only
+        b = _graded(tmp_path, "b", nb, base, _carry_05(MOTION_SWAPPED))
+    else:
+        wrong = {
+            "scan_log_likelihood": m05.WRONG["scan_sigma_in_exponent"][1],
+            "kld_bin_count": m05.WRONG["bins_over_particles"][1],
+        }[helper]
+        b = _graded(tmp_path, "b", nb, base | {helper: wrong}, _carry_05())
     _assert_only_the_helper_pays(a, b, dependent, helper)
