@@ -36,7 +36,8 @@ numpy scalar                  ``{"t": "scalar", "ref": "a1", "dtype": "<i8"}`` (
 numpy.random.Generator        ``{"t": "rng", "state": node}`` (its ``bit_generator.state``)
 GridSpec, MappingParams,      ``{"t": "value", "type": "GridSpec", "fields": [[name, node]]}``
 FilterParams, ScanGeometry,   (rebuilt with the class's constructor, which validates)
-RunLog
+RunLog, MCLParams, MCLState,
+MCLMap
 ============================  ==========================================================
 
 Arrays and numpy scalars must have a boolean, integer or floating dtype of at most 8 bytes
@@ -105,6 +106,9 @@ VALUE_TYPES: dict[str, tuple[str, str]] = {
     "FilterParams": ("labkit.filtering", "FilterParams"),
     "ScanGeometry": ("labkit.scan", "ScanGeometry"),
     "RunLog": ("labkit.world.log", "RunLog"),
+    "MCLParams": ("labkit.localization", "MCLParams"),
+    "MCLState": ("labkit.localization", "MCLState"),
+    "MCLMap": ("labkit.localization", "MCLMap"),
 }
 """labkit's value types that exercises take, by tag: ``(module, class)``."""
 

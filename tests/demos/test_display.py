@@ -140,6 +140,7 @@ CHANGES: dict[str, Callable[[Any, int], None]] = {
     "motion_clouds": lambda d, i: setattr(d.alpha_sliders[0], "value", 0.06 + 0.005 * i),
     "resampling_wheel": lambda d, i: setattr(d.draw_slider, "value", 3 + i),
     "tracking": lambda d, i: setattr(d.time, "value", 5 + 3 * i),
+    "global_localization": lambda d, i: setattr(d.time, "value", 5 + 3 * i),
 }
 
 

@@ -21,9 +21,10 @@ NB01 = NOTEBOOKS / "01_grids_and_bresenham.ipynb"
 NB02 = NOTEBOOKS / "02_occupancy_mapping.ipynb"
 NB03 = NOTEBOOKS / "03_motion_models.ipynb"
 NB04 = NOTEBOOKS / "04_particle_filter.ipynb"
+NB05 = NOTEBOOKS / "05_lidar_localization.ipynb"
 
 
-@pytest.mark.parametrize("path", [NB00, NB01, NB02, NB03, NB04], ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [NB00, NB01, NB02, NB03, NB04, NB05], ids=lambda p: p.stem)
 def test_notebook_is_stored_stripped_as_nbformat4(path: Path) -> None:
     nb = nbformat.read(path, as_version=nbformat.NO_CONVERT)
     assert nb.nbformat == 4
@@ -81,7 +82,7 @@ def test_stub_notebook_runs_clean_and_says_what_is_missing(path: Path, names: li
         assert sources[i + 1] == f"check({name})"
 
 
-@pytest.mark.parametrize("path", [NB03, NB04], ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [NB03, NB04, NB05], ids=lambda p: p.stem)
 def test_notebook_has_one_stub_per_exercise_each_followed_by_its_check(path: Path) -> None:
     nb = nbformat.read(path, as_version=nbformat.NO_CONVERT)
     code = [c for c in nb.cells if c.cell_type == "code"]
@@ -96,7 +97,7 @@ def test_notebook_has_one_stub_per_exercise_each_followed_by_its_check(path: Pat
         assert following.source.strip() == f"check({ex.name})"
 
 
-@pytest.mark.parametrize("path", [NB03, NB04], ids=lambda p: p.stem)
+@pytest.mark.parametrize("path", [NB03, NB04, NB05], ids=lambda p: p.stem)
 def test_stub_notebook_runs_clean(path: Path) -> None:
     nb = nbformat.read(path, as_version=4)
     run = run_notebook(nb)
