@@ -162,7 +162,7 @@ def scan_cases() -> dict[str, Any]:
             none,
             field,
             MCLParams(),
-            ("clipped_to_edge",),
+            ("clipped_to_edge", "int_truncation"),
         ),
     }
     if max(cases["log_space"]["expected"]) > -745.0:
@@ -275,8 +275,8 @@ def step_cases() -> dict[str, Any]:
         ),
     }
     deep = ll(moved, step.STEP_RANGES60, g60, step.LOG_PARAMS)
-    if deep.max() > -745.0:
-        raise ValueError("the log-space step does not underflow in linear space")
+    if deep.max() > -745.0 or not np.all(np.isfinite(deep)):
+        raise ValueError("the log-space step does not underflow in linear space (or is -inf)")
     log_space = {
         **_step_inputs(step.STEP_RANGES60),
         "expected": floats_json(softmax(np.log(w0) + deep)),

@@ -94,6 +94,8 @@ def _distance(
     fx, fy = (ex - grid.origin_x) / grid.resolution, (ey - grid.origin_y) / grid.resolution
     if variant == "rounded_cells":
         ix, iy = round(fx), round(fy)
+    elif variant == "int_truncation":
+        ix, iy = int(fx), int(fy)
     else:
         ix, iy = math.floor(fx), math.floor(fy)
     inside = 0 <= ix < grid.width and 0 <= iy < grid.height

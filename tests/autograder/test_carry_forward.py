@@ -633,21 +633,6 @@ def sample_motion_odometry(poses, odom_prev, odom_now, alphas, rng):
 """
 
 
-def _matrix_05():  # type: ignore[no-untyped-def]
-    import importlib.util
-    import warnings
-    from pathlib import Path
-
-    path = Path(__file__).with_name("test_hidden_05.py")
-    spec = importlib.util.spec_from_file_location("_matrix_05", path)
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", pytest.PytestUnknownMarkWarning)
-        spec.loader.exec_module(module)
-    return module
-
-
 def _carry_05(motion: str | None = None) -> dict[str, str]:
     reference = _reference("sample_motion_odometry")
     if motion is not None:
@@ -667,7 +652,8 @@ def _carry_05(motion: str | None = None) -> dict[str, str]:
 def test_notebook_05_one_wrong_helper_costs_only_its_own_points(
     tmp_path, dependent, helper
 ) -> None:  # type: ignore[no-untyped-def]
-    m05 = _matrix_05()
+    import test_hidden_05 as m05  # the matrix of notebook 05's hidden tests, beside this file
+
     base = {"mcl_step": m05.step_variant()}
     nb = "05_lidar_localization"
     a = _graded(tmp_path, "a", nb, base, _carry_05())

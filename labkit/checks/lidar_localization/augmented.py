@@ -41,8 +41,12 @@ MISTAKE_HINTS = {
     ),
     "rates_swapped": "alpha_slow goes with w_slow (the long-term average), alpha_fast with w_fast",
     "ratio_inverted": (
-        "p_random = 1 - w_fast / w_slow: random particles are needed when the short-term "
-        "average w_fast falls below the long-term w_slow"
+        "p_random = 1 - w_fast / w_slow, not w_slow / w_fast: random particles are needed when "
+        "the short-term average w_fast falls below the long-term w_slow"
+    ),
+    "p_random_wrong": (
+        "p_random = max(0, 1 - w_fast / w_slow) of the new averages: not w_slow / w_fast, and "
+        "not the averages from before the update"
     ),
     "not_clamped": "p_random is a probability: max(0, 1 - w_fast / w_slow), never negative",
 }
@@ -214,7 +218,7 @@ def check_free_inside(fn: Fn) -> None:
 @public_check(
     "sample_free_poses",
     "every free cell equally likely (chi-square), each pose uniform inside its cell, headings "
-    "uniform",
+    "uniform, all independent",
 )
 def check_free_uniform(fn: Fn) -> None:
     """7000 poses: counts per free cell, the positions within the cells, the headings."""
@@ -243,6 +247,15 @@ def check_free_uniform(fn: Fn) -> None:
     for k, name in enumerate(("x", "y")):
         _uniform(u[:, k], 0.0, 1.0, shown, f"{name} inside its cell (as a fraction of the cell)")
     _uniform(p[:, 2], -PI, PI, shown, "the heading")
+    corr = np.corrcoef(np.column_stack([u, p[:, 2]]).T)[np.triu_indices(3, 1)]
+    if np.max(np.abs(corr)) > 5.0 / math.sqrt(n):
+        raise Mismatch(
+            shown,
+            Text("x and y inside the cell and the heading independent"),
+            Text(f"correlation {np.max(np.abs(corr)):.3f}"),
+            "draw x, y and the heading independently: three random numbers per pose "
+            "(rng.random((n, 3))), not one used twice",
+        )
 
 
 def _uniform(values: FloatArray, lo: float, hi: float, shown: Text, what: str) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from labkit.checks.core import Mismatch, public_check
 from labkit.checks.fixtures import stored_floats
-from labkit.checks.helpers import FloatArray, Fn, Text, returned_none
+from labkit.checks.helpers import FloatArray, Fn, Text, crash, returned_none
 from labkit.checks.lidar_localization.common import hand, quiet, rows_text, stored
 from labkit.checks.recurring import expect_refusals, expect_unchanged, refusal
 
@@ -217,11 +217,13 @@ def check_size_clamp(fn: Fn) -> None:
         shown = Text(f"k={k}, kld_err=0.01, kld_z=0.99, min_particles=500, max_particles=5000")
         try:
             got = _size(fn, (k, 0.01, 0.99, 500, 5000), shown, want)
-        except ZeroDivisionError:
+        except (ZeroDivisionError, ValueError) as exc:
+            if k >= 2:
+                raise
             raise Mismatch(
                 shown,
                 want,
-                Text("ZeroDivisionError"),
+                crash(exc),
                 "k <= 1 bins need no particles beyond the minimum: return min_particles before "
                 "dividing by 9 (k - 1)",
             ) from None

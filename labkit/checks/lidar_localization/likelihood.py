@@ -150,6 +150,11 @@ MISTAKE_HINTS = {
         "an end point outside the map is params.max_dist from any obstacle as far as the map "
         "knows: use d = max_dist there, not the value of the border cell"
     ),
+    "int_truncation": (
+        "an end point's cell is np.floor((x - origin_x) / resolution): int() and astype(int) "
+        "truncate towards 0, so an end point just left of or below the map lands in cell 0 "
+        "instead of off the map"
+    ),
 }
 """The hints of the stored mistakes' log-likelihoods, tried in order."""
 SWAPPED_HINT = (

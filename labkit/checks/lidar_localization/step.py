@@ -50,9 +50,10 @@ NOISELESS = (0.0, 0.0, 0.0, 0.0)
 WEIGHTS_PARAMS = MCLParams(alphas=NOISELESS, resample_interval=10)
 """Noiseless, and no resampling before the tenth update."""
 LOG_PARAMS = MCLParams(
-    alphas=NOISELESS, sigma_hit=0.05, z_rand=0.0, max_beams=60, resample_interval=10
+    alphas=NOISELESS, sigma_hit=0.05, z_rand=0.0, max_dist=1.0, max_beams=60, resample_interval=10
 )
-"""Every particle's log-likelihood far below -745: exp of it is 0 in float64."""
+"""Every particle's log-likelihood far below -745: exp of it is 0 in float64 (each beam's
+likelihood stays above it: d <= max_dist = 1 m is 200 sigma^2 at most)."""
 AUGMENTED_PARAMS = MCLParams(
     alphas=NOISELESS, augmented=True, alpha_fast=0.5, resample_interval=1, resample_threshold=1.0
 )
