@@ -1,5 +1,4 @@
-"""Mapping benchmarks: one scan into a log-odds grid, a whole real log, and the gain of
-vectorising over beams.
+"""Mapping benchmarks: one scan into a log-odds grid, a whole real log, vectorising's gain.
 
 * ``mapping.integrate_scan_ms``: median time of the reference ``integrate_scan`` for one
   360-beam lidar scan of the shipped ``office_lidar`` run (poses cycling along the run) into a
