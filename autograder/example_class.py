@@ -1,7 +1,7 @@
-"""The example class: a dozen anonymised submissions that show an instructor the whole grader.
+"""The example class: fifteen anonymised submissions that show an instructor the whole grader.
 
 ``python -m autograder.example_class [--out data/example_class]`` writes one folder per student
-(``student_01`` ... ``student_12``) and a ``README.md`` telling each one's story; ``make grade``
+(``student_01`` ... ``student_15``) and a ``README.md`` telling each one's story; ``make grade``
 grades them. The notebooks are built from the committed stubs and :mod:`solutions` (solved with
 :func:`autograder.solve.solve_notebook`), then edited the way students get things wrong: stubs
 left in, typical mistakes (degrees in ``wrap_angle``, ``round`` instead of ``floor``, the seed
@@ -13,7 +13,8 @@ small.
 :data:`DESIGN` is the class as designed: for every submitted notebook, which exercises are
 right (full marks), which earn nothing (stubs, crashes) and which are wrong (fewer than full
 marks). ``tests/autograder/test_example_class.py`` grades the class and compares with it.
-Mostly notebooks 00-02 (fast), two students with 03/04.
+Mostly notebooks 00-02 (fast), two students with 03/04, three with 05 (one right, two with
+the typical mistakes of its scan model and of KLD's bin count).
 """
 
 from __future__ import annotations
@@ -192,7 +193,94 @@ IPS_SEED = """
 """
 
 N00, N01, N02 = "00_robot_world", "01_grids_and_bresenham", "02_occupancy_mapping"
-N03, N04 = "03_motion_models", "04_particle_filter"
+N03, N04, N05 = "03_motion_models", "04_particle_filter", "05_lidar_localization"
+
+SCAN_BY_BEAMS = """
+    from labkit.localization import beam_indices
+    from labkit.scan import ScanGeometry
+
+
+    def scan_log_likelihood(particles, ranges, geometry, laser_pose, field, grid, params):
+        kinds = {"geometry": (geometry, ScanGeometry), "grid": (grid, GridSpec),
+                 "params": (params, MCLParams)}
+        for name, (value, kind) in kinds.items():
+            if not isinstance(value, kind):
+                raise ValueError(f"{name} should be a {kind.__name__}, got {type(value).__name__}")
+        p = np.asarray(particles, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.isfinite(p).all():
+            raise ValueError(f"particles should be a finite (N, 3) array, got shape {p.shape}")
+        z = np.asarray(ranges, dtype=float)
+        if z.shape != (geometry.n_beams,):
+            raise ValueError(f"ranges should have shape ({geometry.n_beams},), got {z.shape}")
+        lp = np.asarray(laser_pose, dtype=float)
+        if lp.shape != (3,) or not np.isfinite(lp).all():
+            raise ValueError(f"laser_pose should be a finite (x, y, theta), got {laser_pose!r}")
+        f = np.asarray(field, dtype=float)
+        if f.shape != grid.shape or not np.isfinite(f).all() or (f < 0).any():
+            raise ValueError(f"field should be distances >= 0 of shape {grid.shape}, got {f.shape}")
+
+        lx, ly, lth = lp
+        c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+        angles = geometry.angles()
+        sigma, z_max = params.sigma_hit, geometry.range_max
+        log_l = np.zeros(len(p))
+        for k in beam_indices(geometry.n_beams, params.max_beams):
+            if not (np.isfinite(z[k]) and geometry.range_min <= z[k] < z_max):
+                continue  # max range, nan or inf: nothing was hit
+            # where the beam ends, in the robot frame, then in the world for every particle
+            bx = lx + z[k] * np.cos(lth + angles[k])
+            by = ly + z[k] * np.sin(lth + angles[k])
+            ix = np.floor((p[:, 0] + c * bx - s * by - grid.origin_x) / grid.resolution)
+            iy = np.floor((p[:, 1] + s * bx + c * by - grid.origin_y) / grid.resolution)
+            ix, iy = ix.astype(int), iy.astype(int)
+            on_map = (ix >= 0) & (ix < grid.width) & (iy >= 0) & (iy < grid.height)
+            d = np.full(len(p), params.max_dist)
+            d[on_map] = f[iy[on_map], ix[on_map]]
+            gauss = np.exp(-(d**2) / (2 * sigma**2)) / (sigma * np.sqrt(2 * np.pi))
+            log_l += np.log(params.z_hit * gauss + params.z_rand / z_max)
+        return params.likelihood_power * log_l
+"""
+"""A student's scan model, right: a loop over the beams, each vectorised over the particles."""
+
+
+def variant(source: str, *changes: tuple[str, str]) -> str:
+    """``source`` with each ``(old, new)`` replaced (``old`` must occur in it: fails loudly)."""
+    for old, new in changes:
+        if old not in source:
+            raise LookupError(f"{old!r} is not in the student's source")
+        source = source.replace(old, new)
+    return source
+
+
+SCAN_PRODUCT_MAX_RANGE = variant(
+    SCAN_BY_BEAMS,
+    ("geometry.range_min <= z[k] < z_max", "geometry.range_min <= z[k] <= z_max"),
+    ("  # max range, nan or inf: nothing was hit", "  # nan, inf or too short"),
+    ("log_l = np.zeros(len(p))", "like = np.ones(len(p))  # p(z | x) = product of the beams"),
+    ("log_l += np.log(", "like *= ("),
+    ("params.likelihood_power * log_l", "params.likelihood_power * np.log(like)"),
+)
+"""The beams multiplied in probability space, one log at the end (60 beams far from any wall
+underflow to 0: log 0 = -inf), and max-range readings (``r == range_max``) scored as hits."""
+SCAN_SIGMA_NO_MOUNT = variant(
+    SCAN_BY_BEAMS,
+    ("(2 * sigma**2)", "(2 * sigma)"),
+    ("bx = lx + z[k] * np.cos(lth + angles[k])", "bx = z[k] * np.cos(angles[k])"),
+    ("by = ly + z[k] * np.sin(lth + angles[k])", "by = z[k] * np.sin(angles[k])"),
+)
+"""Sigma where sigma squared goes in the Gaussian, and the laser's mounting offset forgotten:
+every beam leaves the robot's centre."""
+KLD_BINS_PARTICLES = """
+    def kld_bin_count(particles, bin_size):
+        p = np.asarray(particles, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.isfinite(p).all():
+            raise ValueError(f"particles should be a finite (N, 3) array, got shape {p.shape}")
+        size = np.asarray(bin_size, dtype=float)
+        if size.shape != (3,) or not np.isfinite(size).all() or (size <= 0).any():
+            raise ValueError(f"bin_size should be 3 finite numbers > 0, got {bin_size!r}")
+        bins = np.floor(p / size).astype(int)  # the bin of every particle
+        return len(bins)  # k, the number of bins
+"""
 
 DESIGN: dict[str, Student] = {
     "student_01": Student(
@@ -313,6 +401,40 @@ DESIGN: dict[str, Student] = {
             ),
         ),
     ),
+    "student_13": Student(
+        "Complete: notebook 05 (lidar MCL), every exercise right; its carry-over cells hold "
+        "the reference versions of notebooks 00, 02, 03 and 04's functions.",
+        (Upload(N05),),
+    ),
+    "student_14": Student(
+        "Typical mistakes in notebook 05's scan_log_likelihood: the beams' likelihoods "
+        "multiplied in probability space before the log (60 far beams underflow to 0, log 0 = "
+        "-inf), and max-range readings scored as hits; mcl_step right (error carried forward: "
+        "the step is graded with the reference's helpers).",
+        (
+            Upload(
+                N05,
+                edits=(replace("scan_log_likelihood", SCAN_PRODUCT_MAX_RANGE),),
+                wrong={"scan_log_likelihood": LESS},
+            ),
+        ),
+    ),
+    "student_15": Student(
+        "Typical mistakes in notebook 05: sigma where sigma squared goes in the beam "
+        "likelihood and the laser's mounting offset forgotten (scan_log_likelihood), KLD's "
+        "bins counted over the particles instead of the occupied bins (kld_bin_count); "
+        "mcl_step right (error carried forward).",
+        (
+            Upload(
+                N05,
+                edits=(
+                    replace("scan_log_likelihood", SCAN_SIGMA_NO_MOUNT),
+                    replace("kld_bin_count", KLD_BINS_PARTICLES),
+                ),
+                wrong={"scan_log_likelihood": LESS, "kld_bin_count": LESS},
+            ),
+        ),
+    ),
 }
 """The example class as designed (see the module docs)."""
 
@@ -380,8 +502,8 @@ def _readme(design: dict[str, Student]) -> str:
     lines = [
         "# The example class",
         "",
-        "Twelve anonymised submissions, generated by `python -m autograder.example_class` from",
-        "the student notebooks and the reference solutions (do not edit by hand: rerun it).",
+        f"{len(design)} anonymised submissions, generated by `python -m autograder.example_class`",
+        "from the student notebooks and the reference solutions (do not edit by hand: rerun it).",
         "`make grade` grades them into `build/grades/`.",
         "",
         "| student | files | as designed |",

@@ -71,10 +71,10 @@ def test_committed_class_is_up_to_date(tmp_path: Path) -> None:
     for rel in built:
         assert (fresh / rel).read_bytes() == (DEFAULT_OUT / rel).read_bytes(), rel
     assert [p.name for p in sorted(fresh.glob("student_*"))] == [
-        f"student_{i:02d}" for i in range(1, 13)
+        f"student_{i:02d}" for i in range(1, 16)
     ]
     notebooks = {u.notebook for s in DESIGN.values() for u in s.uploads}
-    assert {"03_motion_models", "04_particle_filter"} <= notebooks
+    assert {"03_motion_models", "04_particle_filter", "05_lidar_localization"} <= notebooks
     assert sum(f.stat().st_size for f in fresh.rglob("*.ipynb")) < 2 * 2**20
 
 
