@@ -302,7 +302,7 @@ def test_field_cap(student: Any) -> None:
 @MISTAKE("unknown cells (0.5) counted as obstacles, or the threshold argument ignored")
 @HINT("An obstacle is a cell with occupancy > occupied_thresh, strictly; 0.5 is unknown, not one.")
 def test_field_threshold(student: Any) -> None:
-    """Exactly the cells above occupied_thresh are obstacles (distance 0), for two thresholds."""
+    """Exactly the cells above occupied_thresh are obstacles (distance 0), for any threshold."""
     rng = np.random.default_rng(5103)
     grid = FIELD_GRIDS[1]
     levels = np.array([0.0, 0.1, 0.3, 0.5, 0.6, 0.65, 0.7, 0.8, 1.0])
@@ -439,7 +439,7 @@ def test_scan_no_hit(student: Any) -> None:
 @MISTAKE("the likelihood computed in probability space: 60 beams underflow to 0, log(0) = -inf")
 @HINT("Add the beams' log-likelihoods; never multiply 60 likelihoods of e^-30 each.")
 def test_scan_log_space(student: Any) -> None:
-    """Sixty beams each far from any obstacle (z_rand 0): finite, the sum of the beams alone."""
+    """Many beams far from any obstacle stay finite: the sum of the beams scored alone."""
     rng = np.random.default_rng(5204)
     geometry = ScanGeometry(-math.pi, 2 * math.pi / 60, 60, 0.05, 4.0)
     params = MCLParams(z_rand=0.0, max_beams=60)

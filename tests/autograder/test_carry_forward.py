@@ -17,7 +17,6 @@ import solutions.lidar_localization as mcl_ref
 import solutions.motion_models as motion_ref
 import solutions.occupancy_mapping as mapping_ref
 import solutions.particle_filter as pf_ref
-from autograder import boundary
 from autograder import carry_forward as cf
 from autograder.plugin import Student
 from labkit.filtering import FilterParams
@@ -618,12 +617,7 @@ def test_notebook_02_one_wrong_helper_costs_only_its_own_points(
 
 
 # notebook 05: the step written with its helpers and the wrong scan model come from the hidden
-# tests' matrix (tests/autograder/test_hidden_05.py, loaded by path)
-needs_jail_types = pytest.mark.xfail(
-    not {"MCLParams", "MCLState", "MCLMap"} <= set(boundary.VALUE_TYPES),
-    reason="autograder/boundary.py does not carry MCLParams, MCLState and MCLMap yet",
-    strict=True,
-)
+# tests' matrix (tests/autograder/test_hidden_05.py, imported from beside this file)
 MOTION_SWAPPED = """
 def sample_motion_odometry(poses, odom_prev, odom_now, alphas, rng):
     out = _reference_motion(poses, odom_prev, odom_now, alphas, rng)
@@ -644,7 +638,6 @@ def _carry_05(motion: str | None = None) -> dict[str, str]:
     }
 
 
-@needs_jail_types
 @pytest.mark.parametrize(
     ("dependent", "helper"),
     [("mcl_step", "scan_log_likelihood"), ("mcl_step", "kld_bin_count"), ("mcl_step", None)],

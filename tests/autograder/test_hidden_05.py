@@ -29,7 +29,6 @@ import nbformat
 import pytest
 
 import solutions.lidar_localization as ref
-from autograder import boundary
 from autograder.grade import GradeResult, grade_notebook, hidden_points
 from autograder.solve import solution_source
 from labkit.exercises import METADATA_KEY, exercises_in, get_exercise
@@ -85,13 +84,6 @@ POINTS = {
     "test_mcl_weights": 1,
 }
 """Tests worth another number of points than 0.5."""
-JAIL_TYPES = {"MCLParams", "MCLState", "MCLMap"}
-"""The value types of notebook 05 that must cross the jail's boundary."""
-needs_jail_types = pytest.mark.xfail(
-    not JAIL_TYPES <= set(boundary.VALUE_TYPES),
-    reason="autograder/boundary.py does not carry MCLParams, MCLState and MCLMap yet",
-    strict=True,
-)
 
 
 def carried_over() -> list[str]:
@@ -158,7 +150,7 @@ def failed(result: GradeResult, exercise: str) -> set[str]:
 
 
 # ----------------------------------------------------------------------------- full marks, zero
-@pytest.mark.parametrize("isolation", [pytest.param("jail", marks=needs_jail_types), "inprocess"])
+@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
 def test_reference_scores_full_marks(tmp_path: Path, isolation: str) -> None:
     result = grade({name: reference_source(name) for name in EXERCISES}, tmp_path, isolation)
     assert result.notebook == NOTEBOOK
@@ -170,7 +162,7 @@ def test_reference_scores_full_marks(tmp_path: Path, isolation: str) -> None:
     assert result.cell_errors == []
 
 
-@pytest.mark.parametrize("isolation", [pytest.param("jail", marks=needs_jail_types), "inprocess"])
+@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
 def test_stubs_score_zero(tmp_path: Path, isolation: str) -> None:
     stubs = {
         name: f"def {name}{e.signature}:\n    raise NotImplementedError"
