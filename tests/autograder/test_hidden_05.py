@@ -14,7 +14,7 @@ The templates check their input as a careful student does; a variant without inp
 its exercise's bad-input test too. Grading takes functions by name from the final namespace and
 each hidden test calls only its own exercise's function (``mcl_step`` its helpers, with error
 carried forward), so one notebook can hold one variant of every exercise at once: the variants
-are batched into a handful of notebooks (``GROUPS``). One file of some 900 lines because most of
+are batched into some two dozen notebooks (``GROUPS``). One file of some 900 lines because most of
 it is that table of variants (student code as text), next to the notebooks it is graded in.
 """
 
