@@ -288,11 +288,16 @@ def _log_p_hit(d: FloatArray, params: MCLParams, z_max: float) -> FloatArray:
     """``log(z_hit N(d; 0, sigma_hit) + z_rand / z_max)`` of distances ``d`` (a new array).
 
     Computed as ``log(exp(d^2 (-1 / (2 sigma^2))) (z_hit / (sigma sqrt(2 pi))) + z_rand /
-    z_max)``, in that order.
+    z_max)``, in that order. Without a random term (``z_rand = 0``) the logarithm is taken
+    analytically, ``log(z_hit / (sigma sqrt(2 pi))) - d^2 / (2 sigma^2)``: the ``exp`` would
+    underflow to 0 beyond ``d^2 / (2 sigma^2)`` of about 745, and the value must stay finite.
     """
     sigma = params.sigma_hit
     out = np.multiply(d, d)
     out *= -0.5 / (sigma * sigma)
+    if params.z_rand == 0:
+        out += math.log(params.z_hit / (sigma * _SQRT_2PI))
+        return out
     np.exp(out, out=out)
     out *= params.z_hit / (sigma * _SQRT_2PI)
     out += params.z_rand / z_max

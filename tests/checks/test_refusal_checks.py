@@ -34,6 +34,7 @@ import numpy as np
 import pytest
 
 import solutions.grids_and_bresenham as ref01
+import solutions.lidar_localization as ref05
 import solutions.motion_models as ref03
 import solutions.occupancy_mapping as ref02
 import solutions.particle_filter as ref04
@@ -44,7 +45,7 @@ from labkit.exercises import METADATA_KEY, get_exercise
 from labkit.filtering import FilterParams
 
 REPO = Path(__file__).resolve().parents[2]
-REFS = (ref01, ref02, ref03, ref04)
+REFS = (ref01, ref02, ref03, ref04, ref05)
 NEW = [
     "grid_traversal",
     "velocity_motion",
@@ -96,7 +97,7 @@ HIDDEN = hidden_refusals()
 
 
 def test_the_hidden_refusals_are_found() -> None:
-    assert len(HIDDEN) == 18 and set(NEW) <= set(HIDDEN)
+    assert len(HIDDEN) == 25 and set(NEW) <= set(HIDDEN)
 
 
 # ----------------------------------------------------------------------------- refusals

@@ -842,3 +842,20 @@ def test_intel_log_global_localization_against_the_corrected_poses():
     start = sample_free_poses(5000, m.free, m.grid, rng)
     track = run_mcl(log, m, start, GLOBAL, rng, odom=odometry_at(log, log.scan_t))
     assert median_once_converged(track, log.scan_pose) < 0.2
+
+
+def test_scan_log_likelihood_stays_finite_without_a_random_term():
+    """z_rand = 0 and an end point far from any obstacle: the Gaussian's log, never -inf."""
+    from labkit.grid import GridSpec as _Grid
+    from labkit.localization import MCLParams as _Params
+    from labkit.scan import ScanGeometry as _Geometry
+    from solutions.lidar_localization import scan_log_likelihood as _sll
+
+    grid = _Grid(0.5, 6, 2)
+    field = np.full(grid.shape, 2.0)
+    params = _Params(z_rand=0.0, sigma_hit=0.05)
+    got = _sll(
+        [[0.25, 0.25, 0.0]], [0.5], _Geometry(0.0, 0.0, 1, 0.1, 3.5), [0, 0, 0], field, grid, params
+    )
+    want = math.log(0.95 / (0.05 * math.sqrt(2 * math.pi))) - 4.0 / (2 * 0.05**2)
+    assert got.shape == (1,) and got[0] == pytest.approx(want, rel=1e-12)
