@@ -78,7 +78,7 @@ def graded_notebooks() -> list[str]:
 
 
 def course_maximum() -> tuple[float, float]:
-    """``(marked out of, bonus on top)`` over every graded notebook: ``(69, 3)`` for the kit."""
+    """``(marked out of, bonus on top)`` over every graded notebook: ``(89, 3)`` for the kit."""
     return maximum(e for nb in graded_notebooks() for e in exercises_in(nb))
 
 
@@ -91,7 +91,7 @@ def totals(record: dict[str, Any]) -> tuple[float, float]:
 
 
 def total_text(record: dict[str, Any]) -> str:
-    """``"30 / 69 + 3 bonus"``: a student's total over the course."""
+    """``"30 / 89 + 3 bonus"``: a student's total over the course."""
     total, top = totals(record)
     return out_of(total, top, course_maximum()[1])
 

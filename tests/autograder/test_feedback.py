@@ -489,7 +489,11 @@ def test_a_clean_notebook_gets_no_warning_lines(tmp_path: Path) -> None:
     )
     grade_class(subs, tmp_path / "out", limits=LIMITS)
     md = (tmp_path / "out" / "students" / "ok" / "feedback.md").read_text()
-    assert "✘" not in md and "Total: 10 / 69 + 3 bonus" in md
+    from labkit.exercises import CATALOGUE
+
+    marked = sum(e.points for e in CATALOGUE if not e.bonus)  # 69 for notebooks 00-04, 89 with 05
+    bonus = sum(e.points for e in CATALOGUE if e.bonus)
+    assert "✘" not in md and f"Total: 10 / {marked:g} + {bonus:g} bonus" in md
     assert "[How the class did](../../summary.md)" in md
     page = (tmp_path / "out" / "summary.html").read_text()
     assert 'href="students/ok/feedback.html"' in page
