@@ -57,7 +57,16 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from autograder.hidden._common import HINT, MISTAKE, TWO_PI, Refusal, as_array, assert_refuses, wrap
+from autograder.hidden._common import (
+    HINT,
+    MISTAKE,
+    TWO_PI,
+    Refusal,
+    as_array,
+    assert_headings_wrapped,
+    assert_refuses,
+    wrap,
+)
 
 VM = pytest.mark.exercise("velocity_motion")
 SMV = pytest.mark.exercise("sample_motion_velocity")
@@ -93,13 +102,6 @@ def _assert_poses(got: np.ndarray, want: np.ndarray, call: str, atol: float = AT
             f"{call}: pose {int(bad[0])} is ({g[0]:.6f}, {g[1]:.6f}, {g[2]:.6f}), expected "
             f"({w[0]:.6f}, {w[1]:.6f}, {w[2]:.6f})"
         )
-
-
-def _assert_wrapped(got: np.ndarray, call: str) -> None:
-    th = got[..., 2]
-    bad = np.flatnonzero(np.atleast_1d(~((th >= -math.pi) & (th < math.pi))))
-    if bad.size:
-        pytest.fail(f"{call}: heading {float(th.ravel()[bad[0]]):.6f} is outside [-pi, pi)")
 
 
 def _random_poses(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -266,7 +268,7 @@ def test_velocity_motion_wrapped(student: Any, ref: Any) -> None:
         call = f"velocity_motion(omega={omega:.4g}, dt={dt:.4g}) from headings near pi"
         want = ref.velocity_motion(poses.copy(), 0.5, omega, dt)
         got = _array(student.velocity_motion(poses, 0.5, omega, dt), call, want.shape)
-        _assert_wrapped(got, call)
+        assert_headings_wrapped(got, call, fmt=".6f")
         bad = np.flatnonzero(~(np.abs(got[:, 2] - want[:, 2]) <= 1e-9))
         if bad.size:
             i = int(bad[0])
@@ -349,7 +351,7 @@ def test_velocity_sampler_noiseless(student: Any, ref: Any) -> None:
         )
         got = _array(result.result, call, (30, 3))
         _assert_poses(got, ref.velocity_motion(poses.copy(), v, omega, dt), call)
-        _assert_wrapped(got, call)
+        assert_headings_wrapped(got, call, fmt=".6f")
     pose = np.array([1.0, -2.0, 2.5])
     call = "sample_motion_velocity(one pose of shape (3,), alphas all zero)"
     got = _array(
@@ -503,7 +505,7 @@ def _smo_noiseless(student: Any, ref: Any, rng: np.random.Generator, prev, now, 
     got = _array(result.result, call, (30, 3))
     want = ref.sample_motion_odometry(poses.copy(), prev, now, zero, np.random.default_rng(3))
     _assert_poses(got, want, call)
-    _assert_wrapped(got, call)
+    assert_headings_wrapped(got, call, fmt=".6f")
 
 
 @SMO

@@ -93,10 +93,21 @@ from autograder import carry_forward as cf
 from autograder.hidden._common import (
     HINT,
     MISTAKE,
+    NOISELESS,
+    P_MIN,
+    Z_MAX,
     Refusal,
     as_array,
     as_scalar,
+    assert_headings_wrapped,
+    assert_independent,
     assert_refuses,
+    assert_same_moments,
+    assert_same_particles,
+    assert_seeded,
+    assert_uniform,
+    moved_without_noise,
+    pose_moments,
     wrap,
 )
 from labkit.filtering import FilterParams
@@ -109,10 +120,6 @@ WHEEL = pytest.mark.exercise("resampling_wheel")
 LV = pytest.mark.exercise("low_variance_resample")
 POSE = pytest.mark.exercise("estimate_pose")
 STEP = pytest.mark.exercise("particle_filter_step")
-P_MIN = 1e-4
-"""Statistical tests fail below this p-value."""
-Z_MAX = 4.5
-"""Two-sample z-tests fail above this |z| (two-sided p about 7e-6 per statistic)."""
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -195,9 +202,7 @@ def test_init_box_and_shape(student: Any) -> None:
                     f"{call}: particle {i} at ({p[i, 0]:.3f}, {p[i, 1]:.3f}) is outside the box "
                     "(bounds = (xmin, ymin, xmax, ymax))"
                 )
-            bad = np.flatnonzero(~((p[:, 2] >= -math.pi) & (p[:, 2] < math.pi)))
-            if bad.size:
-                pytest.fail(f"{call}: yaw {p[bad[0], 2]:.4f} is outside [-pi, pi)")
+            assert_headings_wrapped(p, call, "yaw")
 
 
 @INIT
@@ -212,30 +217,12 @@ def test_init_uniform_and_rng(student: Any) -> None:
         xmin, ymin, xmax, ymax = box
         call = f"init_particles({n}, bounds={box})"
         p = as_array(student.init_particles(n, box, np.random.default_rng(50 + k)), call, (n, 3))
-        cols = [("x", p[:, 0], xmin, xmax), ("y", p[:, 1], ymin, ymax)]
-        cols.append(("yaw", wrap(p[:, 2]), -math.pi, math.pi))
-        for name, col, lo, hi in cols:
-            pvalue = stats.kstest(col, stats.uniform(loc=lo, scale=hi - lo).cdf).pvalue
-            assert pvalue >= P_MIN, (
-                f"{call}: {name} is not uniform on [{lo}, {hi}] (Kolmogorov-Smirnov p = "
-                f"{pvalue:.2g}; mean {col.mean():.3f}, std {col.std():.3f})"
-            )
-        corr = np.corrcoef(p.T)[np.triu_indices(3, 1)]
-        assert np.all(np.abs(corr) < 5.0 / math.sqrt(n)), (
-            f"{call}: x, y and yaw are correlated (largest |correlation| "
-            f"{np.abs(corr).max():.3f}): draw them independently"
-        )
+        assert_uniform(p[:, 0], xmin, xmax, f"{call}: x")
+        assert_uniform(p[:, 1], ymin, ymax, f"{call}: y")
+        assert_uniform(wrap(p[:, 2]), -math.pi, math.pi, f"{call}: yaw")
+        assert_independent(p, call, "x, y and yaw")
     box = BOXES[1]
-    a = student.init_particles(200, box, np.random.default_rng(9))
-    b = student.init_particles(200, box, np.random.default_rng(9))
-    c = student.init_particles(200, box, np.random.default_rng(10))
-    assert np.array_equal(np.asarray(a), np.asarray(b)), (
-        "init_particles gave different particles for two generators with the same seed: draw "
-        "from rng, not from np.random"
-    )
-    assert not np.array_equal(np.asarray(a), np.asarray(c)), (
-        "init_particles gave the same particles for different seeds: it ignores rng"
-    )
+    assert_seeded(student.init_particles, (200, box), "init_particles", "particles", (9, 10))
 
 
 @INIT
@@ -573,14 +560,7 @@ def test_wheel_random_start(student: Any) -> None:
                 "does the walk start at a uniformly random place of the wheel?"
             )
     w = np.full(12, 1 / 12)
-    a, b, c = (student.resampling_wheel(w, np.random.default_rng(s)) for s in (5, 5, 6))
-    assert np.array_equal(np.asarray(a), np.asarray(b)), (
-        "resampling_wheel gave different indices for two generators with the same seed: draw "
-        "from rng, not from np.random"
-    )
-    assert not np.array_equal(np.asarray(a), np.asarray(c)), (
-        "resampling_wheel gave the same indices for different seeds: it ignores rng"
-    )
+    assert_seeded(student.resampling_wheel, (w,), "resampling_wheel", "indices", (5, 6))
 
 
 @WHEEL
@@ -777,16 +757,9 @@ def test_step_predict(student: Any, given: Any) -> None:
         call = "particle_filter_step(40 particles, alphas 0, sigmas 50)"
         res = student.particle_filter_step.call(p0, w0, prev, now, z, params, rng)
         p, w = _pair(res.result, n, call)
-        want = _moved(given, p0, prev, now)
-        err = np.abs(p - want)
-        err[:, 2] = np.abs(wrap(p[:, 2] - want[:, 2]))
-        if not np.all(err <= 1e-7):
-            i = int(np.argmax(err.max(axis=1)))
-            pytest.fail(
-                f"{call}: particle {i} is at {np.round(p[i], 4).tolist()}, expected "
-                f"{np.round(want[i], 4).tolist()} (moved by the odometry in its own frame, no "
-                "resampling while the ESS is high)"
-            )
+        want = moved_without_noise(given, p0, prev, now)
+        why = "moved by the odometry in its own frame, no resampling while the ESS is high"
+        assert_same_particles(p, want, call, why)
         want_w = _weighted(given, w0, want, z, 50.0, 50.0)
         assert np.allclose(w, want_w, rtol=1e-7, atol=1e-12), (
             f"{call}: the weights are not normalise(log(weights) + log-likelihood): largest "
@@ -813,7 +786,6 @@ def test_step_predict(student: Any, given: Any) -> None:
 def test_step_resample_policy(student: Any, given: Any) -> None:
     """Resample exactly when the ESS after weighting is low; without a reading, only predict."""
     rng = np.random.default_rng(5002)
-    zero = (0.0, 0.0, 0.0, 0.0)
     prev, now = ODOM_STEPS[0]
     n = 60
     for sxy, threshold, resampler in [
@@ -828,13 +800,13 @@ def test_step_resample_policy(student: Any, given: Any) -> None:
         w0 = rng.dirichlet(np.full(n, 10.0))
         z = np.array([1.3, 2.0, 3.05])
         params = FilterParams(
-            alphas=zero,
+            alphas=NOISELESS,
             sigma_xy=sxy,
             sigma_yaw=0.3,
             resample_threshold=threshold,
             resampler=resampler,
         )
-        moved = _moved(given, p0, prev, now)
+        moved = moved_without_noise(given, p0, prev, now)
         w_new = _weighted(given, w0, moved, z, sxy, 0.3)
         ess = float(given.effective_sample_size(w_new))
         if abs(ess - threshold * n) < 1.0:
@@ -866,24 +838,17 @@ def test_step_resample_policy(student: Any, given: Any) -> None:
     call = "particle_filter_step(..., ips_pose=None, ...)"
     p, w = _pair(
         student.particle_filter_step(
-            p0, w0, prev, now, None, FilterParams(alphas=zero), np.random.default_rng(8)
+            p0, w0, prev, now, None, FilterParams(alphas=NOISELESS), np.random.default_rng(8)
         ),
         n,
         call,
     )
-    assert np.allclose(p, _moved(given, p0, prev, now), rtol=0, atol=1e-7), (
+    assert np.allclose(p, moved_without_noise(given, p0, prev, now), rtol=0, atol=1e-7), (
         f"{call}: without a reading, only predict (no resampling)"
     )
     assert np.allclose(w, w0 / w0.sum(), rtol=1e-9, atol=1e-12), (
         f"{call}: without a reading the weights stay as they were (normalised)"
     )
-
-
-def _moved(given: Any, p0: np.ndarray, prev: np.ndarray, now: np.ndarray) -> np.ndarray:
-    """The particles moved by the odometry step without noise, by given's motion model."""
-    zero = (0.0, 0.0, 0.0, 0.0)
-    rng = np.random.default_rng(0)  # alphas 0: the draws are multiplied by 0
-    return np.asarray(given.sample_motion_odometry(p0, prev, now, zero, rng), dtype=np.float64)
 
 
 def _weighted(
@@ -899,19 +864,7 @@ def _posterior_stats(result: Any, n: int, call: str) -> np.ndarray:
     p, w = _pair(result, n, call)
     if not (np.all(np.isfinite(w)) and np.all(w >= 0) and abs(w.sum() - 1.0) < 1e-9):
         pytest.fail(f"{call}: the weights are not finite, non-negative and summing to 1")
-    yaw_mean = math.atan2(float(w @ np.sin(p[:, 2])), float(w @ np.cos(p[:, 2])))
-    dyaw = wrap(p[:, 2] - yaw_mean)
-    mx, my = float(w @ p[:, 0]), float(w @ p[:, 1])
-    return np.array(
-        [
-            mx,
-            my,
-            yaw_mean,
-            float(w @ (p[:, 0] - mx) ** 2),
-            float(w @ (p[:, 1] - my) ** 2),
-            float(w @ dyaw**2),
-        ]
-    )
+    return pose_moments(p, w)
 
 
 @STEP
@@ -927,7 +880,6 @@ def test_step_posterior(student: Any, given: Any) -> None:
     w0 = rng.dirichlet(np.full(n, 5.0))
     prev, now = ODOM_STEPS[1]  # a step whose headings cross +-pi
     z = np.array([1.1, 2.1, -3.05])
-    names = ["mean x", "mean y", "mean yaw", "var x", "var y", "var yaw"]
     for resampler, threshold in [("low_variance", 0.5), ("wheel", 1.0)]:
         params = FilterParams(resampler=resampler, resample_threshold=threshold)
         call = f"particle_filter_step(40 particles, resampler {resampler!r})"
@@ -957,13 +909,7 @@ def test_step_posterior(student: Any, given: Any) -> None:
         )
         mine[:, 2] = wrap(mine[:, 2] - z[2])  # yaw means relative to the reading: no wrap
         theirs[:, 2] = wrap(theirs[:, 2] - z[2])
-        se = np.sqrt(mine.var(axis=0, ddof=1) / runs + theirs.var(axis=0, ddof=1) / runs)
-        zs = (mine.mean(axis=0) - theirs.mean(axis=0)) / np.maximum(se, 1e-12)
-        k = int(np.argmax(np.abs(zs)))
-        assert abs(zs[k]) <= Z_MAX, (
-            f"{call}: the posterior's {names[k]} is {mine[:, k].mean():.4f} on average over "
-            f"{runs} seeds, the reference's {theirs[:, k].mean():.4f} (z = {zs[k]:.1f})"
-        )
+        assert_same_moments(mine, theirs, call, "the reference's")
     params = FilterParams()
     a = student.particle_filter_step(p0, w0, prev, now, z, params, np.random.default_rng(3))
     b = student.particle_filter_step(p0, w0, prev, now, z, params, np.random.default_rng(3))

@@ -89,10 +89,22 @@ from autograder import carry_forward as cf
 from autograder.hidden._common import (
     HINT,
     MISTAKE,
+    NOISELESS,
+    P_MIN,
+    Z_MAX,
     Refusal,
     as_array,
     as_scalar,
+    assert_headings_wrapped,
+    assert_independent,
     assert_refuses,
+    assert_same_moments,
+    assert_same_particles,
+    assert_seeded,
+    assert_uniform,
+    moved_without_noise,
+    pose_moments,
+    two_sample_z,
     wrap,
 )
 from labkit.grid import GridSpec
@@ -106,10 +118,6 @@ FREE = pytest.mark.exercise("sample_free_poses")
 BINS = pytest.mark.exercise("kld_bin_count")
 SIZE = pytest.mark.exercise("kld_sample_size")
 STEP = pytest.mark.exercise("mcl_step")
-P_MIN = 1e-4
-"""Statistical tests fail below this p-value."""
-Z_MAX = 4.5
-"""Two-sample z-tests fail above this |z| (two-sided p about 7e-6 per statistic)."""
 SQRT_2PI = math.sqrt(2.0 * math.pi)
 
 
@@ -668,9 +676,7 @@ def test_free_poses_inside(student: Any) -> None:
         if not np.all(ok):
             i = int(np.flatnonzero(~ok)[0])
             pytest.fail(f"{call}: pose {i} at ({p[i, 0]:.3f}, {p[i, 1]:.3f}) is not in a free cell")
-        bad = np.flatnonzero(~((p[:, 2] >= -math.pi) & (p[:, 2] < math.pi)))
-        if bad.size:
-            pytest.fail(f"{call}: heading {p[bad[0], 2]:.4f} is outside [-pi, pi)")
+        assert_headings_wrapped(p, call)
 
 
 @FREE
@@ -701,30 +707,13 @@ def test_free_poses_uniform(student: Any) -> None:
             (p[:, 1] - grid.origin_y) / grid.resolution - iy,
         ]
     )
-    for name, col, lo, hi in (("x in its cell", u[:, 0], 0, 1), ("y in its cell", u[:, 1], 0, 1)):
-        pvalue = stats.kstest(col, stats.uniform(loc=lo, scale=hi - lo).cdf).pvalue
-        assert pvalue >= P_MIN, (
-            f"{call}: {name} is not uniform (Kolmogorov-Smirnov p = {pvalue:.2g})"
-        )
+    assert_uniform(u[:, 0], 0, 1, f"{call}: x in its cell")
+    assert_uniform(u[:, 1], 0, 1, f"{call}: y in its cell")
     heading = wrap(p[:, 2])
-    pvalue = stats.kstest(heading, stats.uniform(loc=-math.pi, scale=2 * math.pi).cdf).pvalue
-    assert pvalue >= P_MIN, (
-        f"{call}: the heading is not uniform (Kolmogorov-Smirnov p = {pvalue:.2g})"
-    )
-    corr = np.corrcoef(np.column_stack([u, heading]).T)[np.triu_indices(3, 1)]
-    assert np.all(np.abs(corr) < 5.0 / math.sqrt(n)), (
-        f"{call}: x, y (in the cell) and heading are correlated ({np.abs(corr).max():.3f}): draw "
-        "them independently"
-    )
-    a = student.sample_free_poses(300, free, grid, np.random.default_rng(5))
-    b = student.sample_free_poses(300, free, grid, np.random.default_rng(5))
-    c = student.sample_free_poses(300, free, grid, np.random.default_rng(6))
-    assert np.array_equal(np.asarray(a), np.asarray(b)), (
-        "sample_free_poses gave different poses for two generators with one seed: draw from rng"
-    )
-    assert not np.array_equal(np.asarray(a), np.asarray(c)), (
-        "sample_free_poses gave the same poses for different seeds: it ignores rng"
-    )
+    assert_uniform(heading, -math.pi, math.pi, f"{call}: the heading")
+    assert_independent(np.column_stack([u, heading]), call, "x, y (in the cell) and heading")
+    args = (300, free, grid)
+    assert_seeded(student.sample_free_poses, args, "sample_free_poses", "poses", (5, 6))
 
 
 @FREE
@@ -890,7 +879,6 @@ MCL_GEOMETRY = ScanGeometry(-math.pi, 2 * math.pi / 90, 90, 0.05, 4.0)
 TRUTH = np.array([1.0, 2.3, 0.3])
 ELSEWHERE = np.array([-0.5, 3.8, 2.0])
 """Where the robot really is when the scans fit none of the particles (around TRUTH)."""
-NOISELESS = (0.0, 0.0, 0.0, 0.0)
 
 
 def _world() -> tuple[np.ndarray, MCLMap]:
@@ -989,8 +977,7 @@ def _drawn_from(got: MCLState, moved: np.ndarray) -> np.ndarray:
 
 
 def _noiseless_moved(given: Any, state: MCLState, odom: np.ndarray) -> np.ndarray:
-    g = np.random.default_rng(0)  # alphas 0: the draws are multiplied by 0
-    return np.asarray(given.sample_motion_odometry(state.particles, state.odom, odom, NOISELESS, g))
+    return moved_without_noise(given, state.particles, state.odom, odom)
 
 
 @STEP
@@ -1074,14 +1061,8 @@ def test_mcl_weights(student: Any, given: Any) -> None:
         assert got.n_particles == want.n_particles, (
             f"{call}: {got.n_particles} particles, expected 40"
         )
-        err = np.abs(got.particles - want.particles)
-        err[:, 2] = np.abs(wrap(got.particles[:, 2] - want.particles[:, 2]))
-        if not np.all(err <= 1e-7):
-            i = int(np.argmax(err.max(axis=1)))
-            pytest.fail(
-                f"{call}: particle {i} is at {np.round(got.particles[i], 4).tolist()}, expected "
-                f"{np.round(want.particles[i], 4).tolist()} (moved by the odometry, not resampled)"
-            )
+        why = "moved by the odometry, not resampled"
+        assert_same_particles(got.particles, want.particles, call, why)
         assert np.allclose(got.weights, want.weights, rtol=1e-7, atol=1e-300), (
             f"{call}: the weights are not normalise(log w + log-likelihood): largest error "
             f"{np.max(np.abs(got.weights - want.weights)):.3g}"
@@ -1213,8 +1194,7 @@ def test_mcl_kld(student: Any, given: Any) -> None:
     theirs = np.array(
         [_expected(given, spread, odom, ranges, params, 5000 + s).n_particles for s in range(30)]
     )
-    se = math.sqrt(mine.var(ddof=1) / 30 + theirs.var(ddof=1) / 30)
-    z = (mine.mean() - theirs.mean()) / max(se, 1e-9)
+    z = two_sample_z(mine, theirs, floor=1e-9)
     assert abs(z) <= Z_MAX, (
         f"{call}: {mine.mean():.1f} particles on average over 30 seeds, the bound asks for "
         f"{theirs.mean():.1f}"
@@ -1222,19 +1202,7 @@ def test_mcl_kld(student: Any, given: Any) -> None:
 
 
 def _posterior(state: MCLState) -> np.ndarray:
-    p, w = state.particles, state.weights
-    yaw = math.atan2(float(w @ np.sin(p[:, 2])), float(w @ np.cos(p[:, 2])))
-    mx, my = float(w @ p[:, 0]), float(w @ p[:, 1])
-    return np.array(
-        [
-            mx,
-            my,
-            yaw,
-            float(w @ (p[:, 0] - mx) ** 2),
-            float(w @ (p[:, 1] - my) ** 2),
-            float(w @ wrap(p[:, 2] - yaw) ** 2),
-        ]
-    )
+    return pose_moments(state.particles, state.weights)
 
 
 @STEP
@@ -1256,14 +1224,7 @@ def test_mcl_posterior(student: Any, given: Any) -> None:
     theirs = np.array(
         [_posterior(_expected(given, state, odom, ranges, params, 20_000 + s)) for s in range(runs)]
     )
-    names = ["mean x", "mean y", "mean yaw", "var x", "var y", "var yaw"]
-    se = np.sqrt(mine.var(axis=0, ddof=1) / runs + theirs.var(axis=0, ddof=1) / runs)
-    zs = (mine.mean(axis=0) - theirs.mean(axis=0)) / np.maximum(se, 1e-12)
-    k = int(np.argmax(np.abs(zs)))
-    assert abs(zs[k]) <= Z_MAX, (
-        f"{call}: the posterior's {names[k]} is {mine[:, k].mean():.4f} on average over {runs} "
-        f"seeds, the filter's {theirs[:, k].mean():.4f} (z = {zs[k]:.1f})"
-    )
+    assert_same_moments(mine, theirs, call, "the filter's")
     a = _step(student, state, odom, ranges, params, 3, call)
     b = _step(student, state, odom, ranges, params, 3, call)
     assert np.array_equal(a.particles, b.particles) and np.array_equal(a.weights, b.weights), (
