@@ -17,6 +17,7 @@ from pathlib import Path
 import nbformat
 import numpy as np
 import pytest
+from submissions import code_cell, failed
 
 import solutions.robot_world as ref
 from autograder import solve
@@ -59,13 +60,6 @@ REF_SCAN = inspect.getsource(ref.scan_to_points)
 
 
 # ----------------------------------------------------------------------------- helpers
-def code_cell(source: str, exercise: str | None = None) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(textwrap.dedent(source).strip("\n"))
-    if exercise is not None:
-        cell.metadata[METADATA_KEY] = {"exercise": exercise}
-    return cell
-
-
 def assert_stripped_but_check_cells(nb) -> None:
     """Solved notebooks carry no outputs, except each check cell's expected report.
 
@@ -107,10 +101,6 @@ def minimal_notebook(
 def write(nb: nbformat.NotebookNode, path: Path) -> Path:
     nbformat.write(nb, path)
     return path
-
-
-def failed(result: GradeResult) -> set[str]:
-    return {t.name for t in result.tests if not t.passed}
 
 
 # ----------------------------------------------------------------------------- full notebook 00

@@ -80,12 +80,13 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from submissions import assert_full_marks, assert_scores_zero, code_cell, failed, grade, stub
 
 import solutions.grids_and_bresenham as ref01
 import solutions.occupancy_mapping as ref02
-from autograder.grade import GradeResult, grade_notebook, hidden_points
+from autograder.grade import GradeResult, hidden_points
 from autograder.solve import solution_source
-from labkit.exercises import METADATA_KEY, exercises_in
+from labkit.exercises import exercises_in
 
 NB01, NB02 = "01_grids_and_bresenham", "02_occupancy_mapping"
 IMPORTS_01 = "import numpy as np"
@@ -150,18 +151,6 @@ TESTS = {NB01: W2C | C2W | BRES | TRAV, NB02: P2L | L2P | ISM | SCAN | BUILD}
 
 
 # ----------------------------------------------------------------------------- notebooks
-def code_cell(source: str, tag: dict | None = None) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(textwrap.dedent(source).strip("\n"))
-    if tag is not None:
-        cell.metadata[METADATA_KEY] = tag
-    return cell
-
-
-def stub(name: str, notebook: str) -> str:
-    (ex,) = [e for e in exercises_in(notebook) if e.name == name]
-    return f"def {name}{ex.signature}:\n    raise NotImplementedError"
-
-
 def minimal_notebook(
     notebook: str, overrides: dict[str, str] | None = None, *, carry_over: str | None = None
 ) -> nbformat.NotebookNode:
@@ -176,30 +165,14 @@ def minimal_notebook(
     if notebook == NB02:
         if carry_over is None:
             carry_over = "\n\n\n".join(solution_source(ref01, n) for n in CARRY_OVER)
-        nb.cells.append(code_cell(carry_over, {"carry_over": list(CARRY_OVER)}))
+        nb.cells.append(code_cell(carry_over, carry_over=CARRY_OVER))
     overrides = overrides or {}
     for ex in exercises_in(notebook):
         if ex.name not in overrides:
-            nb.cells.append(code_cell(solution_source(module, ex.name), {"exercise": ex.name}))
+            nb.cells.append(code_cell(solution_source(module, ex.name), ex.name))
     for name, source in overrides.items():
-        nb.cells.append(code_cell(source, {"exercise": name}))
+        nb.cells.append(code_cell(source, name))
     return nb
-
-
-def grade(
-    nb: nbformat.NotebookNode, tmp_path: Path, name: str = "sub", isolation: str = "inprocess"
-) -> GradeResult:
-    """Grade ``nb``: in-process by default, jailed where a test says so.
-
-    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
-    """
-    path = tmp_path / f"{name}.ipynb"
-    nbformat.write(nb, path)
-    return grade_notebook(path, isolation=isolation)
-
-
-def failed(result: GradeResult) -> set[str]:
-    return {t.name for t in result.tests if not t.passed}
 
 
 SOLUTION_LINES = [
@@ -222,28 +195,21 @@ def assert_messages_are_short(result: GradeResult) -> None:
 @pytest.mark.parametrize("notebook", [NB01, NB02])
 def test_references_score_full_marks(notebook: str, tmp_path: Path, isolation: str) -> None:
     result = grade(minimal_notebook(notebook), tmp_path, isolation=isolation)
-    assert result.notebook == notebook
-    assert failed(result) == set(), [(t.name, t.message) for t in result.tests if not t.passed]
-    assert {t.name for t in result.tests} == TESTS[notebook]
-    catalogue = {e.name: e.points for e in exercises_in(notebook)}
-    assert {k: v for k, v in result.by_exercise().items()} == {
-        k: (v, v) for k, v in catalogue.items()
-    }
-    assert hidden_points(notebook) == catalogue
+    assert_full_marks(result, notebook, TESTS[notebook])
+    assert hidden_points(notebook) == {e.name: e.points for e in exercises_in(notebook)}
 
 
 @pytest.mark.parametrize("isolation", ["jail", "inprocess"])
 @pytest.mark.parametrize("notebook", [NB01, NB02])
 def test_stubs_score_zero_not_implemented(notebook: str, tmp_path: Path, isolation: str) -> None:
-    stubs = {e.name: stub(e.name, notebook) for e in exercises_in(notebook)}
-    carry = "\n\n\n".join(stub(n, NB01) for n in CARRY_OVER)
+    stubs = {e.name: stub(e.name) for e in exercises_in(notebook)}
+    carry = "\n\n\n".join(stub(n) for n in CARRY_OVER)
     result = grade(
         minimal_notebook(notebook, stubs, carry_over=carry), tmp_path, isolation=isolation
     )
-    assert result.total == 0
+    assert_scores_zero(result)
     assert result.max_total == sum(e.points for e in exercises_in(notebook) if not e.bonus)
     assert result.max_bonus == sum(e.points for e in exercises_in(notebook) if e.bonus)
-    assert {t.message for t in result.tests} == {"not implemented yet"}
     assert result.cell_errors == []
 
 

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from submissions import ReferenceAndStubs, code_cell, failed, grade
 
 import solutions.motion_models as ref
-from autograder.grade import GradeResult, grade_notebook, hidden_points
 from autograder.solve import solution_source
-from labkit.exercises import METADATA_KEY, exercises_in
+from labkit.exercises import exercises_in
 
 NOTEBOOK = "03_motion_models"
 NAMES = ("velocity_motion", "sample_motion_velocity", "sample_motion_odometry")
@@ -61,13 +61,6 @@ TESTS["sample_motion_odometry"] = SMO_TESTS
 
 
 # ----------------------------------------------------------------------------- notebooks
-def code_cell(source: str, exercise: str | None = None) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(textwrap.dedent(source).strip("\n"))
-    if exercise is not None:
-        cell.metadata[METADATA_KEY] = {"exercise": exercise}
-    return cell
-
-
 def minimal_notebook(**sources: str) -> nbformat.NotebookNode:
     """Imports, then the three exercise cells (the reference unless given by name)."""
     unknown = set(sources) - set(NAMES)
@@ -78,20 +71,6 @@ def minimal_notebook(**sources: str) -> nbformat.NotebookNode:
         *(code_cell(sources.get(name, REF[name]), name) for name in NAMES),
     ]
     return nb
-
-
-def grade(nb: nbformat.NotebookNode, folder: Path, isolation: str = "inprocess") -> GradeResult:
-    """Grade ``nb``: in-process by default, jailed where a test says so.
-
-    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
-    """
-    path = folder / "submission.ipynb"  # a name that says nothing: the metadata must identify it
-    nbformat.write(nb, path)
-    return grade_notebook(path, isolation=isolation)
-
-
-def failed(result: GradeResult) -> set[str]:
-    return {t.name for t in result.tests if not t.passed}
 
 
 # ----------------------------------------------------------------------------- student code
@@ -396,29 +375,18 @@ CORRECT = {
 
 
 # ----------------------------------------------------------------------------- tests
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_reference_scores_full_marks(tmp_path: Path, isolation: str) -> None:
-    result = grade(minimal_notebook(), tmp_path, isolation)
-    assert result.notebook == NOTEBOOK
-    assert failed(result) == set(), [(t.name, t.message) for t in result.tests if not t.passed]
-    assert result.by_exercise() == {name: (p, p) for name, p in POINTS.items()}
-    assert {t.name for t in result.tests} == VM_TESTS | SMV_TESTS | SMO_TESTS
-    assert result.cell_errors == []
+class TestReferenceAndStubs(ReferenceAndStubs):
+    NOTEBOOK, TESTS, MAX_TOTAL = NOTEBOOK, VM_TESTS | SMV_TESTS | SMO_TESTS, 13
 
+    def reference(self) -> nbformat.NotebookNode:
+        return minimal_notebook()
 
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_stubs_score_zero_and_say_not_implemented(tmp_path: Path, isolation: str) -> None:
-    stubs = {
-        e.name: f'def {e.name}{e.signature}:\n    """To do."""\n    raise NotImplementedError'
-        for e in exercises_in(NOTEBOOK)
-    }
-    result = grade(minimal_notebook(**stubs), tmp_path, isolation)
-    assert (result.total, result.max_total) == (0, sum(POINTS.values()))
-    assert {t.message for t in result.tests} == {"not implemented yet"}
-
-
-def test_hidden_points_equal_the_catalogue() -> None:
-    assert hidden_points(NOTEBOOK) == POINTS
+    def stubs(self) -> nbformat.NotebookNode:
+        """The stubs, with a docstring as the notebook's have."""
+        body = '    """To do."""\n    raise NotImplementedError'
+        return minimal_notebook(
+            **{e.name: f"def {e.name}{e.signature}:\n{body}" for e in exercises_in(NOTEBOOK)}
+        )
 
 
 def test_other_correct_implementations_score_full_marks(tmp_path: Path) -> None:

@@ -20,17 +20,21 @@ text), next to the notebooks it is graded in.
 
 from __future__ import annotations
 
-import textwrap
-from pathlib import Path
-
 import nbformat
 import pytest
+from submissions import (
+    ReferenceAndStubs,
+    assert_loses_exactly,
+    batch_variants,
+    code_cell,
+    grade_batches,
+)
 
 import solutions.motion_models as motion_ref
 import solutions.particle_filter as ref
-from autograder.grade import GradeResult, grade_notebook, hidden_points
+from autograder.grade import GradeResult
 from autograder.solve import solution_source
-from labkit.exercises import METADATA_KEY, exercises_in
+from labkit.exercises import exercises_in
 
 NOTEBOOK = "04_particle_filter"
 EXERCISES = {e.name: e for e in exercises_in(NOTEBOOK)}
@@ -92,15 +96,6 @@ POINTS = {
 
 
 # ----------------------------------------------------------------------------- notebooks
-def code_cell(source: str, exercise: str | None = None, carry_over: list[str] | None = None):
-    cell = nbformat.v4.new_code_cell(textwrap.dedent(source).strip("\n"))
-    if exercise is not None:
-        cell.metadata[METADATA_KEY] = {"exercise": exercise}
-    if carry_over is not None:
-        cell.metadata[METADATA_KEY] = {"carry_over": carry_over}
-    return cell
-
-
 def reference_source(name: str) -> str:
     """The reference's cell for ``name``, with postponed annotations as in the module.
 
@@ -125,46 +120,10 @@ def notebook(cells: dict[str, str]) -> nbformat.NotebookNode:
     return nb
 
 
-def grade(cells: dict[str, str], tmp_path: Path, isolation: str = "inprocess") -> GradeResult:
-    """Grade the cells: in-process by default, jailed where a test says so.
-
-    The matrix tests what the hidden tests tell apart; the jail is tested in test_jail.py.
-    """
-    path = tmp_path / f"{NOTEBOOK}.ipynb"
-    nbformat.write(notebook(cells), path)
-    return grade_notebook(path, isolation=isolation)
-
-
-def failed(result: GradeResult, exercise: str) -> set[str]:
-    return {t.name for t in result.tests if not t.passed and t.exercise == exercise}
-
-
 # ----------------------------------------------------------------------------- full marks, zero
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_reference_scores_full_marks(tmp_path: Path, isolation: str) -> None:
-    result = grade({name: reference_source(name) for name in EXERCISES}, tmp_path, isolation)
-    assert result.notebook == NOTEBOOK
-    assert (result.total, result.max_total) == (20, 20), [
-        (t.name, t.message) for t in result.tests if not t.passed
-    ]
-    assert result.by_exercise() == {name: (e.points, e.points) for name, e in EXERCISES.items()}
-    assert {t.name for t in result.tests} == set().union(*TESTS.values())
-    assert result.cell_errors == []
-
-
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_stubs_score_zero(tmp_path: Path, isolation: str) -> None:
-    stubs = {
-        name: f"def {name}{e.signature}:\n    raise NotImplementedError"
-        for name, e in EXERCISES.items()
-    }
-    result = grade(stubs, tmp_path, isolation)
-    assert (result.total, result.max_total) == (0, 20)
-    assert {t.message for t in result.tests} == {"not implemented yet"}
-
-
-def test_hidden_points_equal_the_catalogue() -> None:
-    assert hidden_points(NOTEBOOK) == {name: e.points for name, e in EXERCISES.items()}
+class TestReferenceAndStubs(ReferenceAndStubs):
+    NOTEBOOK, TESTS, MAX_TOTAL, FILE = NOTEBOOK, set().union(*TESTS.values()), 20, NOTEBOOK
+    notebook, reference_cell = staticmethod(notebook), staticmethod(reference_source)
 
 
 # ----------------------------------------------------------------------------- wrong answers
@@ -582,44 +541,21 @@ VARIANTS = {**WRONG, **{name: (ex, src, set()) for name, (ex, src) in CORRECT.it
 """Every variant: (exercise, source, the tests it must fail); correct ones fail none."""
 
 
-def _groups() -> list[dict[str, str]]:
-    """Variants batched into notebooks, at most one per exercise in each.
-
-    The tests of an exercise call only that exercise's function (the step variants are
-    self-contained), so one grading serves several variants.
-    """
-    groups: list[dict[str, str]] = []
-    for exercise in EXERCISES:
-        names = sorted(n for n, (ex, _, _) in VARIANTS.items() if ex == exercise)
-        for i, name in enumerate(names):
-            if i == len(groups):
-                groups.append({})
-            groups[i][exercise] = name
-    return groups
-
-
-GROUPS = _groups()
+GROUPS = batch_variants(VARIANTS, EXERCISES)
+"""The variants batched into notebooks: the step variants are self-contained."""
 
 
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, GradeResult]:
     """Variant name -> the grade of the notebook that holds it."""
-    out: dict[str, GradeResult] = {}
-    for group in GROUPS:
-        cells = {exercise: VARIANTS[name][1] for exercise, name in group.items()}
-        result = grade(cells, tmp_path_factory.mktemp("variants"))
-        out.update(dict.fromkeys(group.values(), result))
-    return out
+
+    def cells(group: dict[str, str]) -> dict[str, str]:
+        return {exercise: VARIANTS[name][1] for exercise, name in group.items()}
+
+    return grade_batches(GROUPS, cells, notebook, NOTEBOOK, tmp_path_factory)
 
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_each_variant_loses_exactly_its_tests(variant: str, graded: dict[str, GradeResult]) -> None:
     exercise, _, lost = VARIANTS[variant]
-    result = graded[variant]
-    assert failed(result, exercise) == lost, [
-        (t.name, t.message) for t in result.tests if t.exercise == exercise and not t.passed
-    ]
-    top = EXERCISES[exercise].points
-    assert result.by_exercise()[exercise] == (top - sum(POINTS.get(t, 1) for t in lost), top)
-    for t in result.tests:  # short reasons that show one case, never the inputs in bulk
-        assert len(t.message) <= 300 and "\n" not in t.message
+    assert_loses_exactly(graded[variant], exercise, lost, lambda t: POINTS.get(t, 1))

@@ -22,16 +22,21 @@ from __future__ import annotations
 
 import ast
 import inspect
-import textwrap
-from pathlib import Path
 
 import nbformat
 import pytest
+from submissions import (
+    ReferenceAndStubs,
+    assert_loses_exactly,
+    batch_variants,
+    code_cell,
+    grade_batches,
+)
 
 import solutions.lidar_localization as ref
-from autograder.grade import GradeResult, grade_notebook, hidden_points
+from autograder.grade import GradeResult
 from autograder.solve import solution_source
-from labkit.exercises import METADATA_KEY, exercises_in, get_exercise
+from labkit.exercises import exercises_in, get_exercise
 
 NOTEBOOK = "05_lidar_localization"
 EXERCISES = {e.name: e for e in exercises_in(NOTEBOOK)}
@@ -111,13 +116,6 @@ from labkit.scan import ScanGeometry
 """
 
 
-def code_cell(source: str, meta: dict[str, object] | None = None) -> nbformat.NotebookNode:
-    cell = nbformat.v4.new_code_cell(textwrap.dedent(source).strip("\n"))
-    if meta is not None:
-        cell.metadata[METADATA_KEY] = meta
-    return cell
-
-
 def reference_source(name: str) -> str:
     """The reference's cell for ``name``, with postponed annotations as in the module."""
     return "from __future__ import annotations\n" + solution_source(ref, name)
@@ -132,49 +130,16 @@ def notebook(cells: dict[str, str]) -> nbformat.NotebookNode:
     nb = nbformat.v4.new_notebook()
     nb.cells = [
         code_cell(IMPORTS),
-        code_cell("\n\n\n".join(carry), {"carry_over": CARRY_OVER}),
-        *(code_cell(src, {"exercise": name}) for name, src in cells.items()),
+        code_cell("\n\n\n".join(carry), carry_over=CARRY_OVER),
+        *(code_cell(src, name) for name, src in cells.items()),
     ]
     return nb
 
 
-def grade(cells: dict[str, str], tmp_path: Path, isolation: str = "inprocess") -> GradeResult:
-    """Grade the cells: in-process by default, jailed where a test says so."""
-    path = tmp_path / f"{NOTEBOOK}.ipynb"
-    nbformat.write(notebook(cells), path)
-    return grade_notebook(path, isolation=isolation)
-
-
-def failed(result: GradeResult, exercise: str) -> set[str]:
-    return {t.name for t in result.tests if not t.passed and t.exercise == exercise}
-
-
 # ----------------------------------------------------------------------------- full marks, zero
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_reference_scores_full_marks(tmp_path: Path, isolation: str) -> None:
-    result = grade({name: reference_source(name) for name in EXERCISES}, tmp_path, isolation)
-    assert result.notebook == NOTEBOOK
-    assert (result.total, result.max_total) == (20, 20), [
-        (t.name, t.message) for t in result.tests if not t.passed
-    ]
-    assert result.by_exercise() == {name: (e.points, e.points) for name, e in EXERCISES.items()}
-    assert {t.name for t in result.tests} == set().union(*TESTS.values())
-    assert result.cell_errors == []
-
-
-@pytest.mark.parametrize("isolation", ["jail", "inprocess"])
-def test_stubs_score_zero(tmp_path: Path, isolation: str) -> None:
-    stubs = {
-        name: f"def {name}{e.signature}:\n    raise NotImplementedError"
-        for name, e in EXERCISES.items()
-    }
-    result = grade(stubs, tmp_path, isolation)
-    assert (result.total, result.max_total) == (0, 20)
-    assert {t.message for t in result.tests} == {"not implemented yet"}
-
-
-def test_hidden_points_equal_the_catalogue() -> None:
-    assert hidden_points(NOTEBOOK) == {name: e.points for name, e in EXERCISES.items()}
+class TestReferenceAndStubs(ReferenceAndStubs):
+    NOTEBOOK, TESTS, MAX_TOTAL, FILE = NOTEBOOK, set().union(*TESTS.values()), 20, NOTEBOOK
+    notebook, reference_cell = staticmethod(notebook), staticmethod(reference_source)
 
 
 def test_the_carry_over_is_what_the_reference_imports() -> None:
@@ -851,49 +816,23 @@ VARIANTS = {**WRONG, **{name: (ex, src, set()) for name, (ex, src) in CORRECT.it
 """Every variant: (exercise, source, the tests it must fail); correct ones fail none."""
 
 
-def _groups() -> list[dict[str, str]]:
-    """Variants batched into notebooks, at most one per exercise in each.
-
-    The variants of ``mcl_step`` get notebooks of their own, whose helpers are right: a helper
-    can be so wrong (a likelihood of e^(10^23)) that no step can work on top of it, and error
-    carried forward through helpers is tested in ``test_carry_forward.py``.
-    """
-    groups: list[dict[str, str]] = []
-    for exercise in EXERCISES:
-        names = sorted(n for n, (ex, _, _) in VARIANTS.items() if ex == exercise)
-        start = len(groups) if exercise == "mcl_step" else 0
-        for i, name in enumerate(names, start):
-            if i == len(groups):
-                groups.append({})
-            groups[i][exercise] = name
-    return groups
-
-
-GROUPS = _groups()
+GROUPS = batch_variants(VARIANTS, EXERCISES, alone={"mcl_step"})
+"""The variants batched into notebooks. Those of ``mcl_step`` get notebooks of their own, whose
+helpers are right: a helper can be so wrong (a likelihood of e^(10^23)) that no step can work on
+top of it, and error carried forward through helpers is tested in ``test_carry_forward.py``."""
 
 
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, GradeResult]:
-    """Variant name -> the grade of the notebook that holds it."""
-    out: dict[str, GradeResult] = {}
-    for group in GROUPS:
-        cells = {
-            exercise: VARIANTS[group[exercise]][1] if exercise in group else FILLERS[exercise]
-            for exercise in EXERCISES
-        }
-        result = grade(cells, tmp_path_factory.mktemp("variants"))
-        out.update(dict.fromkeys(group.values(), result))
-    return out
+    """Variant name -> the grade of the notebook that holds it (other exercises: FILLERS)."""
+
+    def cells(group: dict[str, str]) -> dict[str, str]:
+        return {ex: VARIANTS[group[ex]][1] if ex in group else FILLERS[ex] for ex in EXERCISES}
+
+    return grade_batches(GROUPS, cells, notebook, NOTEBOOK, tmp_path_factory)
 
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_each_variant_loses_exactly_its_tests(variant: str, graded: dict[str, GradeResult]) -> None:
     exercise, _, lost = VARIANTS[variant]
-    result = graded[variant]
-    assert failed(result, exercise) == lost, [
-        (t.name, t.message) for t in result.tests if t.exercise == exercise and not t.passed
-    ]
-    top = EXERCISES[exercise].points
-    assert result.by_exercise()[exercise] == (top - sum(POINTS.get(t, 0.5) for t in lost), top)
-    for t in result.tests:  # short reasons that show one case, never the inputs in bulk
-        assert len(t.message) <= 300 and "\n" not in t.message
+    assert_loses_exactly(graded[variant], exercise, lost, lambda t: POINTS.get(t, 0.5))
