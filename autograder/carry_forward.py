@@ -426,13 +426,7 @@ def mcl_step(
     """
     odom = np.asarray(odom_now, dtype=np.float64)
     r = np.asarray(ranges, dtype=np.float64)
-    dx, dy = float(odom[0] - state.odom[0]), float(odom[1] - state.odom[1])
-    turn = abs(_wrap(float(odom[2] - state.odom[2])))
-    if not (
-        state.force_update
-        or math.hypot(dx, dy) >= params.update_min_d
-        or turn >= params.update_min_a
-    ):
+    if not _update_due(state, odom, params):
         return state
     moved = np.asarray(
         h.sample_motion_odometry(state.particles, state.odom, odom, params.alphas, rng),
@@ -449,6 +443,41 @@ def mcl_step(
     log_w = ll + log_prior
     w = np.exp(log_w - log_w.max())
     w /= w.sum()
+    slow, fast, p_random = _averages(h, state, log_prior, ll, r, geometry, params)
+    n, updates = w.shape[0], state.updates_since_resample + 1
+    if updates < params.resample_interval or 1.0 / np.dot(w, w) >= params.resample_threshold * n:
+        return MCLState(moved, w, odom, False, updates, slow, fast)
+    particles = _resampled(h, moved, w, p_random, mcl_map, params, rng)
+    size = particles.shape[0]
+    return MCLState(particles, np.full(size, 1.0 / size), odom, False, 0, slow, fast)
+
+
+def _update_due(state: Any, odom: FloatArray, params: Any) -> bool:
+    """Whether the filter updates: forced, or moved ``update_min_d`` or turned ``update_min_a``."""
+    dx, dy = float(odom[0] - state.odom[0]), float(odom[1] - state.odom[1])
+    turn = abs(_wrap(float(odom[2] - state.odom[2])))
+    return bool(
+        state.force_update
+        or math.hypot(dx, dy) >= params.update_min_d
+        or turn >= params.update_min_a
+    )
+
+
+def _averages(
+    h: Helpers,
+    state: Any,
+    log_prior: FloatArray,
+    ll: FloatArray,
+    r: FloatArray,
+    geometry: Any,
+    params: Any,
+) -> tuple[float, float, float]:
+    """``(w_slow, w_fast, p_random)`` after a scan, by ``h.augmented_mcl_update``.
+
+    The average is the weighted mean of each particle's per-beam likelihood over the beams used
+    that carry a hit; without such a beam the averages stay and ``p_random`` is 0, as it is
+    without ``params.augmented``.
+    """
     used = r[beam_indices(geometry.n_beams, params.max_beams)]
     with np.errstate(invalid="ignore"):
         m = int(
@@ -463,17 +492,25 @@ def mcl_step(
         slow, fast, p_random = (float(v) for v in new)
     if not params.augmented:
         p_random = 0.0
-    n, updates = w.shape[0], state.updates_since_resample + 1
-    if updates < params.resample_interval or 1.0 / np.dot(w, w) >= params.resample_threshold * n:
-        return MCLState(moved, w, odom, False, updates, slow, fast)
+    return slow, fast, p_random
+
+
+def _resampled(
+    h: Helpers,
+    moved: FloatArray,
+    w: FloatArray,
+    p_random: float,
+    mcl_map: Any,
+    params: Any,
+    rng: Any,
+) -> FloatArray:
+    """The resampled set: KLD's (:func:`_kld_set`) or ``h.low_variance_resample``'s, injected."""
     if params.kld:
-        particles = _kld_set(h, moved, w, p_random, mcl_map, params, rng)
-    else:
-        particles = moved[np.asarray(h.low_variance_resample(w, rng), dtype=np.intp)]
-        if p_random > 0:
-            _inject(h, particles, p_random, mcl_map, rng)
-    size = particles.shape[0]
-    return MCLState(particles, np.full(size, 1.0 / size), odom, False, 0, slow, fast)
+        return _kld_set(h, moved, w, p_random, mcl_map, params, rng)
+    particles: FloatArray = moved[np.asarray(h.low_variance_resample(w, rng), dtype=np.intp)]
+    if p_random > 0:
+        _inject(h, particles, p_random, mcl_map, rng)
+    return particles
 
 
 # ----------------------------------------------------------------------------- the plugin part
