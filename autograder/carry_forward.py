@@ -447,7 +447,12 @@ def mcl_step(
     n, updates = w.shape[0], state.updates_since_resample + 1
     if updates < params.resample_interval or 1.0 / np.dot(w, w) >= params.resample_threshold * n:
         return MCLState(moved, w, odom, False, updates, slow, fast)
-    particles = _resampled(h, moved, w, p_random, mcl_map, params, rng)
+    if params.kld:
+        particles = _kld_set(h, moved, w, p_random, mcl_map, params, rng)
+    else:
+        particles = moved[np.asarray(h.low_variance_resample(w, rng), dtype=np.intp)]
+        if p_random > 0:
+            _inject(h, particles, p_random, mcl_map, rng)
     size = particles.shape[0]
     return MCLState(particles, np.full(size, 1.0 / size), odom, False, 0, slow, fast)
 
@@ -493,24 +498,6 @@ def _averages(
     if not params.augmented:
         p_random = 0.0
     return slow, fast, p_random
-
-
-def _resampled(
-    h: Helpers,
-    moved: FloatArray,
-    w: FloatArray,
-    p_random: float,
-    mcl_map: Any,
-    params: Any,
-    rng: Any,
-) -> FloatArray:
-    """The resampled set: KLD's (:func:`_kld_set`) or ``h.low_variance_resample``'s, injected."""
-    if params.kld:
-        return _kld_set(h, moved, w, p_random, mcl_map, params, rng)
-    particles: FloatArray = moved[np.asarray(h.low_variance_resample(w, rng), dtype=np.intp)]
-    if p_random > 0:
-        _inject(h, particles, p_random, mcl_map, rng)
-    return particles
 
 
 # ----------------------------------------------------------------------------- the plugin part
