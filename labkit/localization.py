@@ -12,9 +12,11 @@ to step, and the small pure helpers that students' code, demos and grading share
 * :func:`as_occupancy`, :func:`free_cells` -- reading an occupancy map (probabilities or a
   world's ground-truth raster) and its free cells (``map_server``'s ``free_thresh``);
 * :func:`laser_mount` -- where the laser sits on the robot, from a recorded run;
-* :func:`gaussian_poses` -- particles around a known start (AMCL's initial pose and covariance).
+* :func:`gaussian_poses` -- particles around a known start (AMCL's initial pose and covariance);
+* :func:`cloud_spread` -- how widely a particle set is spread, in metres and in heading (whether
+  the filter has collapsed onto one place).
 
-One module of some 650 lines, most of them docstrings: the types and helpers of one notebook's
+One module of some 700 lines, most of them docstrings: the types and helpers of one notebook's
 filter, which its exercises, demos and grading import together.
 
 Conventions as everywhere in the kit: SI units, poses ``(x, y, theta)`` with theta in
@@ -51,6 +53,7 @@ __all__ = [
     "MCLState",
     "as_occupancy",
     "beam_indices",
+    "cloud_spread",
     "free_cells",
     "gaussian_poses",
     "laser_mount",
@@ -640,3 +643,62 @@ def gaussian_poses(pose: ArrayLike, std: ArrayLike, n: int, rng: np.random.Gener
     out = m + s * rng.standard_normal((int(n), 3))
     out[:, 2] = normalize_angle(out[:, 2])
     return out
+
+
+def cloud_spread(particles: ArrayLike, weights: ArrayLike) -> tuple[float, float]:
+    """How widely a weighted particle set is spread: in position and in heading.
+
+    The position spread is the weighted root-mean-square distance of the particles from their
+    weighted mean position; the heading spread is the circular standard deviation
+    ``sqrt(-2 ln R)`` of their yaws, where ``R`` is the length of the weighted mean of the unit
+    vectors ``(cos theta, sin theta)`` (0 when every particle has the same heading, infinite when
+    the headings cancel out). A filter whose cloud has collapsed onto one place has both small;
+    a cloud split between two places, however compact each part, has a position spread of half
+    their distance or more.
+
+    Parameters
+    ----------
+    particles : array_like of float, shape (N, 3)
+        Poses ``(x, y, theta)``, metres and radians.
+    weights : array_like of float, shape (N,)
+        Non-negative weights with a positive sum (normalised here).
+
+    Returns
+    -------
+    position : float
+        Metres.
+    heading : float
+        Radians, ``>= 0`` (``inf`` when ``R`` is 0).
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match, a value is not finite, or the weights are negative or sum
+        to 0.
+
+    Examples
+    --------
+    >>> two = [[0.0, 0.0, 0.1], [2.0, 0.0, 0.1]]  # 2 m apart, same heading
+    >>> position, heading = cloud_spread(two, [1.0, 1.0])
+    >>> float(position), round(float(heading), 12)
+    (1.0, 0.0)
+    """
+    fn = "cloud_spread"
+    p = np.asarray(particles, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] == 0 or not np.isfinite(p).all():
+        raise ValueError(
+            f"{fn}: particles must be a non-empty (N, 3) array of finite poses, found shape "
+            f"{p.shape}"
+        )
+    if w.shape != (p.shape[0],) or not np.isfinite(w).all() or w.min() < 0 or w.sum() <= 0:
+        raise ValueError(
+            f"{fn}: weights must be {p.shape[0]} finite numbers >= 0 with a positive sum, found "
+            f"shape {w.shape}"
+        )
+    w = w / w.sum()
+    mean = w @ p[:, :2]
+    position = math.sqrt(max(float(w @ np.sum((p[:, :2] - mean) ** 2, axis=1)), 0.0))
+    resultant = min(math.hypot(float(w @ np.cos(p[:, 2])), float(w @ np.sin(p[:, 2]))), 1.0)
+    heading = math.sqrt(-2.0 * math.log(resultant)) if resultant > 0 else math.inf
+    return position, heading

@@ -68,6 +68,7 @@ from labkit.localization import (
     MCLState,
     as_occupancy,
     beam_indices,
+    cloud_spread,
     free_cells,
     laser_mount,
 )
@@ -1033,6 +1034,9 @@ class MCLTrack:
         Random particles injected at each step.
     w_slow, w_fast : ndarray of float64, shape (S,)
         Augmented MCL's averages after each step (kept in every mode).
+    compact : ndarray of bool, shape (S,)
+        Whether the cloud was compact before the step (:func:`run_mcl`'s ``compact``), so that
+        the step took the ``tracking`` settings; all False without them.
     """
 
     t: FloatArray
@@ -1044,6 +1048,7 @@ class MCLTrack:
     injected: IntArray
     w_slow: FloatArray
     w_fast: FloatArray
+    compact: NDArray[np.bool_]
 
     def error(self, truth: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Position error (metres) and absolute heading error (radians) against true poses.
@@ -1083,6 +1088,19 @@ def _carried(pose: FloatArray, odom_then: FloatArray, odom_now: FloatArray) -> F
     )
 
 
+def _compact_bounds(compact: object, fn: str) -> tuple[float, float]:
+    """``compact`` as two positive finite numbers, or a ``ValueError`` naming it."""
+    try:
+        position, heading = (float(v) for v in compact)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{fn}: compact must be two numbers (metres, radians), found {compact!r}"
+        ) from None
+    if not (0 < position < math.inf and 0 < heading < math.inf):
+        raise ValueError(f"{fn}: compact must be two numbers > 0 and finite, found {compact!r}")
+    return position, heading
+
+
 def run_mcl(
     log: RunLog,
     mcl_map: MCLMap,
@@ -1092,6 +1110,8 @@ def run_mcl(
     *,
     odom: ArrayLike | None = None,
     laser_pose: ArrayLike | None = None,
+    tracking: MCLParams | None = None,
+    compact: tuple[float, float] = (0.5, 0.3),
 ) -> MCLTrack:
     """Run the filter over every scan of a recorded run.
 
@@ -1102,6 +1122,14 @@ def run_mcl(
     over the free cells (:func:`sample_free_poses`), a filter converged somewhere else for a
     kidnapping. The ground truth is not used; a kidnapped robot (the true pose jumps while the
     odometry goes on) needs nothing special.
+
+    With ``tracking`` settings, a step whose cloud is *compact* (its
+    :func:`~labkit.localization.cloud_spread` below ``compact`` in both position and heading)
+    takes them instead of ``params``: global localization tempers its likelihood while the
+    cloud is spread over several places (``params.likelihood_power < 1`` keeps them all alive
+    until the scans tell them apart) and takes the full likelihood once it has collapsed onto
+    one, so that KLD-sampling's particle count falls as the posterior narrows. A cloud split
+    between two places is not compact, however tight each part.
 
     Parameters
     ----------
@@ -1119,6 +1147,11 @@ def run_mcl(
         Odometry poses at the scans; default ``log.scan_odom_pose``.
     laser_pose : array_like of float, shape (3,), optional
         The laser in the robot frame; default :func:`labkit.localization.laser_mount` of the log.
+    tracking : labkit.localization.MCLParams, optional
+        The settings of the steps that start from a compact cloud; default: ``params`` always.
+    compact : (float, float), optional
+        A cloud is compact below this position spread (metres) and heading spread (radians):
+        default 0.5 m and 0.3 rad (17 degrees).
 
     Returns
     -------
@@ -1154,6 +1187,9 @@ def run_mcl(
             f"{odometry.shape}"
         )
     mount = laser_mount(log) if laser_pose is None else _pose(laser_pose, fn, "laser_pose")
+    if tracking is not None:
+        _of_type(tracking, MCLParams, fn, "tracking", "labkit.localization.MCLParams")
+    bounds = _compact_bounds(compact, fn)
     state = MCLState.start(_particles(particles, fn), odometry[0])
     s = log.n_scans
     pose = np.empty((s, 3))
@@ -1163,10 +1199,15 @@ def run_mcl(
     p_random = np.zeros(s)
     injected = np.zeros(s, dtype=np.int64)
     w_slow, w_fast = np.zeros(s), np.zeros(s)
+    tight = np.zeros(s, dtype=bool)
     estimate = estimate_pose(state.particles, state.weights)
     for i in range(s):  # one step per scan; each step is vectorised over the particles
+        if tracking is not None:
+            spread = cloud_spread(state.particles, state.weights)
+            tight[i] = spread[0] < bounds[0] and spread[1] < bounds[1]
+        settings = tracking if tracking is not None and tight[i] else params
         state, info = _mcl_step(
-            state, odometry[i], log.scan_ranges[i], log.scan_geometry, mount, mcl_map, params, rng
+            state, odometry[i], log.scan_ranges[i], log.scan_geometry, mount, mcl_map, settings, rng
         )
         if info.updated:
             estimate = estimate_pose(state.particles, state.weights)
@@ -1175,7 +1216,16 @@ def run_mcl(
         p_random[i], injected[i] = info.p_random, info.injected
         w_slow[i], w_fast[i] = state.w_slow, state.w_fast
     return MCLTrack(
-        log.scan_t.copy(), pose, count, updated, resampled, p_random, injected, w_slow, w_fast
+        log.scan_t.copy(),
+        pose,
+        count,
+        updated,
+        resampled,
+        p_random,
+        injected,
+        w_slow,
+        w_fast,
+        tight,
     )
 
 

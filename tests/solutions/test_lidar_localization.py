@@ -10,7 +10,7 @@ resampling) for the MCL step and its random stream; chi-square and Kolmogorov-Sm
 the random poses; and the shipped runs' ground truth for the issue's quality targets (fixed
 seeds; one run each, seconds each).
 
-One file of some 750 lines: the tests of one reference module, in its order.
+One file of some 950 lines: the tests of one reference module, in its order.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from labkit.localization import (
     MCLState,
     as_occupancy,
     beam_indices,
+    cloud_spread,
     free_cells,
     gaussian_poses,
     laser_mount,
@@ -193,6 +194,49 @@ def test_gaussian_poses_have_the_asked_mean_and_spread():
     err = np.column_stack([p[:, 0] - 1.0, p[:, 1] + 2.0, angle_diff(p[:, 2], 3.0)])
     assert np.abs(err.mean(axis=0)) == pytest.approx(0.0, abs=5 * 0.5 / math.sqrt(n))
     assert err.std(axis=0) == pytest.approx([0.5, 0.2, 0.3], rel=5 / math.sqrt(2 * n))
+
+
+@pytest.mark.parametrize(("sigma_xy", "sigma_yaw"), [(0.05, 0.02), (0.4, 0.3), (2.0, 1.2)])
+def test_cloud_spread_of_gaussian_clouds(sigma_xy, sigma_yaw):
+    """Normal errors: the RMS distance is sigma sqrt(2); a wrapped normal's R is exp(-s^2 / 2)."""
+    n = 40_000
+    rng = np.random.default_rng(11)
+    p = gaussian_poses([3.0, -1.0, 3.0], [sigma_xy, sigma_xy, sigma_yaw], n, rng)
+    position, heading = cloud_spread(p, np.ones(n))
+    assert position == pytest.approx(sigma_xy * math.sqrt(2.0), rel=6 / math.sqrt(n))
+    assert heading == pytest.approx(sigma_yaw, rel=0.03)
+
+
+def test_cloud_spread_weights_count_as_copies_and_two_places_are_not_compact():
+    rng = np.random.default_rng(12)
+    p = rng.normal(size=(50, 3))
+    copies = rng.integers(0, 4, size=50)
+    copies[0] = 1
+    repeated = np.repeat(p, copies, axis=0)  # each particle as many times as its weight
+    assert cloud_spread(p, copies) == pytest.approx(cloud_spread(repeated, np.ones(len(repeated))))
+    # two tight clusters 6 m apart, equal weight: 3 m from their mean, each tight
+    cluster = gaussian_poses([0.0, 0.0, 0.5], [0.01, 0.01, 0.01], 500, rng)
+    twin = cluster + np.array([6.0, 0.0, 0.0])
+    position, heading = cloud_spread(np.r_[cluster, twin], np.ones(1000))
+    assert position == pytest.approx(3.0, abs=0.01) and heading < 0.02
+    opposite = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi]])
+    assert cloud_spread(opposite, [1.0, 1.0])[1] > 5.0  # headings that cancel out
+
+
+@pytest.mark.parametrize(
+    ("particles", "weights", "message"),
+    [
+        (np.zeros((0, 3)), np.zeros(0), "particles must be a non-empty"),
+        (np.zeros((2, 2)), np.ones(2), "particles must be a non-empty"),
+        ([[0, 0, math.nan]], [1.0], "particles must be a non-empty"),
+        (np.zeros((2, 3)), np.ones(3), "weights must be 2 finite numbers"),
+        (np.zeros((2, 3)), [1.0, -1.0], "weights must be 2 finite numbers"),
+        (np.zeros((2, 3)), [0.0, 0.0], "weights must be 2 finite numbers"),
+    ],
+)
+def test_cloud_spread_refuses_bad_input(particles, weights, message):
+    with pytest.raises(ValueError, match=f"cloud_spread: {message}"):
+        cloud_spread(particles, weights)
 
 
 # --------------------------------------------------------------------------------------------
@@ -669,33 +713,66 @@ def test_tracking_from_a_known_start(name):
 
 GLOBAL = MCLParams(max_beams=60, kld=True, likelihood_power=0.05)
 """Global localization: the likelihood tempered (power 0.05), KLD from 5000 particles."""
+TRACKING = MCLParams(max_beams=60, kld=True)
+"""Once the cloud is compact: AMCL's full likelihood of 60 beams, KLD."""
 
 
 @pytest.mark.parametrize(
     "name", ["lab_room_lidar", "office_lidar", "warehouse_lidar", "two_rooms_lidar"]
 )
-def test_global_localization_converges_within_15_s(name):
+def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(name):
     """Uniform over the free cells, at most 5000 particles: within 0.3 m and 10 degrees by 15 s.
 
-    Converged means within the bounds at every scan from then to the end of the run. Tempered:
-    with the full likelihood of 60 beams, the first resampling keeps the few particles that
-    happen to fit best, often not near the robot (seeds 0-9: 9, 6 and 3 of 10 runs converge in
-    the lab room, the office and the warehouse, whose layout is nearly symmetric under a half
-    turn); with power 0.05, 10, 10 and 7 of 10, in 1.5 to 9 s. In the two identical rooms the
-    filter must wait for the crate that tells them apart (seen at 10.5 s): with power 0.05 it
-    converges after it, in 7 of 10 runs by 15 s (10.0 to 14.6 s; the others at 15.5 s, 16.0 s
-    and never).
+    Converged means within the bounds at every scan from then to the end of the run. Tempered
+    while the cloud is spread: with the full likelihood of 60 beams, the first resampling keeps
+    the few particles that happen to fit best, often not near the robot (seeds 0-9: 9, 6 and 3
+    of 10 runs converge in the lab room, the office and the warehouse, whose shelving is
+    symmetric under a half turn); with power 0.05, seeds 0-19: 20, 20 and 16 of 20, in 1.5 to
+    9 s (the warehouse's other four commit to the half-turn twin and stay there). In the two
+    identical rooms the filter must wait for the crate that tells them apart (seen at 10.5 s):
+    it converges after it, in 14 of 20 runs by 15 s (10.0 to 14.6 s; four more by 16.0 s).
+
+    Once the cloud is compact (:func:`labkit.localization.cloud_spread` below 0.5 m and 0.3
+    rad) the filter takes the full likelihood: KLD's count is below 1000 within 5 s of
+    convergence in every converged run of seeds 0-19 (500 to 756); tempered to the end, the
+    converged clouds stay wide (1200 to 2500 particles, seeds 0-9).
     """
     log = shipped(name)
     m = shipped_map(log.source[4:])
     rng = np.random.default_rng(0)
-    track = run_mcl(log, m, sample_free_poses(5000, m.free, m.grid, rng), GLOBAL, rng)
+    lost = sample_free_poses(5000, m.free, m.grid, rng)
+    track = run_mcl(log, m, lost, GLOBAL, rng, tracking=TRACKING)
     t = converged_at(track, log.scan_pose)
     assert t is not None and t - log.scan_t[0] <= 15.0
-    assert track.n_particles.max() <= 5000
+    assert track.n_particles.max() <= 5000 and track.n_particles[0] > 4000
     notes = log.metadata.get("notes", {})
     if "symmetry_broken_t" in notes:  # not before the scans could tell the rooms apart
         assert t - log.scan_t[0] >= notes["symmetry_broken_t"]
+        assert not track.compact[log.scan_t - log.scan_t[0] < notes["symmetry_broken_t"]].any()
+    soon = (track.t >= t) & (track.t <= t + 5.0)
+    assert track.n_particles[soon].min() < 1000
+
+
+def test_the_tracking_settings_only_replace_the_settings_of_compact_steps():
+    """Same seed: tracking=params is the plain run; compact=(inf-ish) switches at every step."""
+    log = shipped("lab_room_lidar")
+    m = shipped_map("lab_room")
+    start = gaussian_poses(log.scan_pose[0], (0.3, 0.3, 0.2), 800, np.random.default_rng(3))
+    plain = run_mcl(log, m, start, TRACKING, np.random.default_rng(4))
+    same = run_mcl(log, m, start, TRACKING, np.random.default_rng(4), tracking=TRACKING)
+    assert np.array_equal(plain.pose, same.pose) and not plain.compact.any()
+    always = run_mcl(log, m, start, GLOBAL, np.random.default_rng(4), tracking=TRACKING,
+                     compact=(1e9, 1e9))  # fmt: skip
+    assert always.compact.all() and np.array_equal(always.pose, plain.pose)
+    tempered = run_mcl(log, m, start, GLOBAL, np.random.default_rng(4))
+    assert not np.array_equal(tempered.pose, plain.pose)
+    for bad, message in [
+        ({"tracking": "amcl"}, "tracking must be"),
+        ({"compact": 0.5}, "compact must be two numbers"),
+        ({"compact": (0.5, 0.0)}, "compact must be two numbers > 0"),
+    ]:
+        with pytest.raises(ValueError, match=f"run_mcl: {message}"):
+            run_mcl(log, m, start, GLOBAL, np.random.default_rng(4), **bad)
 
 
 def test_kld_drops_below_1000_particles_within_5_s_of_convergence():
