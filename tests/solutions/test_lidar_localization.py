@@ -730,12 +730,14 @@ def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(
     symmetric under a half turn); with power 0.05, seeds 0-19: 20, 20 and 16 of 20, in 1.5 to
     9 s (the warehouse's other four commit to the half-turn twin and stay there). In the two
     identical rooms the filter must wait for the crate that tells them apart (seen at 10.5 s):
-    it converges after it, in 14 of 20 runs by 15 s (10.0 to 14.6 s; four more by 16.0 s).
+    seeds 0-19, 10 runs converge after it and by 15 s (11.0 to 14.6 s), 4 just later (15.1 to
+    16.0 s), 2 never; 4 pick a room before the crate (2.7 to 10.0 s, the right one by luck),
+    which this test counts as failures.
 
     Once the cloud is compact (:func:`labkit.localization.cloud_spread` below 0.5 m and 0.3
     rad) the filter takes the full likelihood: KLD's count is below 1000 within 5 s of
-    convergence in every converged run of seeds 0-19 (500 to 756); tempered to the end, the
-    converged clouds stay wide (1200 to 2500 particles, seeds 0-9).
+    convergence in all 66 runs of seeds 0-19 that converge by the rules above (500 to 756
+    particles); tempered to the end, the converged clouds keep 1238 to 2676.
     """
     log = shipped(name)
     m = shipped_map(log.source[4:])
