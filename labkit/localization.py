@@ -14,9 +14,11 @@ to step, and the small pure helpers that students' code, demos and grading share
 * :func:`laser_mount` -- where the laser sits on the robot, from a recorded run;
 * :func:`gaussian_poses` -- particles around a known start (AMCL's initial pose and covariance);
 * :func:`cloud_spread` -- how widely a particle set is spread, in metres and in heading (whether
-  the filter has collapsed onto one place).
+  the filter has collapsed onto one place);
+* :func:`tempering_power` -- adaptive tempering: the largest power on a scan's likelihood that
+  keeps a given share of the particles effective.
 
-One module of some 700 lines, most of them docstrings: the types and helpers of one notebook's
+One module of some 800 lines, most of them docstrings: the types and helpers of one notebook's
 filter, which its exercises, demos and grading import together.
 
 Conventions as everywhere in the kit: SI units, poses ``(x, y, theta)`` with theta in
@@ -41,6 +43,7 @@ from typing import Any, Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import optimize
 
 from labkit.angles import normalize_angle
 from labkit.grid import GridSpec
@@ -57,6 +60,7 @@ __all__ = [
     "free_cells",
     "gaussian_poses",
     "laser_mount",
+    "tempering_power",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -702,3 +706,93 @@ def cloud_spread(particles: ArrayLike, weights: ArrayLike) -> tuple[float, float
     resultant = min(math.hypot(float(w @ np.cos(p[:, 2])), float(w @ np.sin(p[:, 2]))), 1.0)
     heading = math.sqrt(-2.0 * math.log(resultant)) if resultant > 0 else math.inf
     return position, heading
+
+
+def _ess_with_power(log_lik: FloatArray, log_w: FloatArray, power: float) -> float:
+    """Effective sample size of the weights ``w_i * p_i^power`` (``1 / sum of squares``)."""
+    x = log_w + power * log_lik
+    x = x - x.max()
+    w = np.exp(x)
+    return float(w.sum() ** 2 / np.dot(w, w))
+
+
+def tempering_power(
+    log_likelihood: ArrayLike,
+    weights: ArrayLike,
+    min_ess: float,
+    most: float = 1.0,
+    least: float = 1e-3,
+) -> float:
+    """The largest tempering power that keeps ``min_ess`` of the particles effective.
+
+    Adaptive tempering (as in sequential Monte Carlo samplers): the power ``alpha`` on the
+    scan's likelihood is the largest in ``[least, most]`` for which the updated weights
+    ``w_i * p(z | x_i)^alpha`` keep an effective sample size of at least ``min_ess * N``.
+    A scan that barely tells the particles apart is taken whole (``most``); one that would leave
+    a handful of lucky particles is flattened just enough. The root is found with
+    :func:`scipy.optimize.brentq` on the effective sample size, computed in log space.
+
+    Parameters
+    ----------
+    log_likelihood : array_like of float, shape (N,)
+        ``log p(z | x_i)`` of each particle, untempered (``-inf`` allowed, not ``+inf`` or NaN).
+    weights : array_like of float, shape (N,)
+        The particles' weights before the update, ``>= 0`` with a positive sum.
+    min_ess : float
+        The effective sample size to keep, as a fraction of ``N``, in ``(0, 1]``.
+    most, least : float, optional
+        The largest and the smallest power returned, ``0 < least <= most <= 1``; ``least`` is
+        returned when even it leaves fewer effective particles (``0`` would ignore the scan).
+
+    Returns
+    -------
+    float
+        The power, in ``[least, most]``.
+
+    Raises
+    ------
+    ValueError
+        If a shape or value is out of range, naming the argument.
+
+    Examples
+    --------
+    >>> flat = np.zeros(100)  # a scan that fits every particle alike
+    >>> tempering_power(flat, np.ones(100), 0.5)
+    1.0
+    >>> sharp = np.r_[0.0, np.full(99, -50.0)]  # one particle fits by e^50
+    >>> alpha = tempering_power(sharp, np.ones(100), 0.5)
+    >>> r = float(np.exp(-50 * alpha))  # each other particle's weight, the best one's being 1
+    >>> round(alpha, 4), round(r, 4), round((1 + 99 * r) ** 2 / (1 + 99 * r**2), 3)
+    (0.05, 0.0822, 50.0)
+    """
+    fn = "tempering_power"
+    ll = np.asarray(log_likelihood, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    if ll.ndim != 1 or ll.size == 0 or np.isnan(ll).any() or (ll == np.inf).any():
+        raise ValueError(
+            f"{fn}: log_likelihood must be a non-empty 1-d array without NaN or +inf, found "
+            f"shape {ll.shape}"
+        )
+    if not np.isfinite(ll).any():
+        raise ValueError(f"{fn}: log_likelihood is -inf for every particle")
+    if w.shape != ll.shape or not np.isfinite(w).all() or w.min() < 0 or w.sum() <= 0:
+        raise ValueError(
+            f"{fn}: weights must be {ll.size} finite numbers >= 0 with a positive sum, found "
+            f"shape {w.shape}"
+        )
+    for name, value in (("min_ess", min_ess), ("most", most), ("least", least)):
+        if not _is_real(value) or not 0 < float(value) <= 1:  # type: ignore[arg-type]
+            raise ValueError(f"{fn}: {name} must be a number in (0, 1], found {value!r}")
+    if least > most:
+        raise ValueError(f"{fn}: least must be <= most, found least={least!r}, most={most!r}")
+    with np.errstate(divide="ignore"):
+        log_w = np.log(w)
+    need = float(min_ess) * ll.size
+    if _ess_with_power(ll, log_w, float(most)) >= need:
+        return float(most)
+    if _ess_with_power(ll, log_w, float(least)) <= need:
+        return float(least)
+    root = optimize.brentq(
+        lambda a: _ess_with_power(ll, log_w, a) - need, float(least), float(most), xtol=1e-6
+    )
+    return float(root)

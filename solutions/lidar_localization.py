@@ -15,7 +15,8 @@ world's ground-truth raster), the way ROS AMCL does:
 * :func:`mcl_step` -- one filter step: motion (notebook 03), scan weights, selective resampling
   (notebook 04) with injection and adaptive size;
 * :func:`run_mcl` and :class:`MCLTrack` -- the filter over a recorded
-  :class:`labkit.world.RunLog`; :func:`world_map` and :func:`occupancy_map` build the
+  :class:`labkit.world.RunLog` (for global localization: tempered adaptively while the cloud is
+  spread, untempered once it is compact); :func:`world_map` and :func:`occupancy_map` build the
   :class:`labkit.localization.MCLMap` it localizes in.
 
 Parameters, the step's state and the shared helpers are :mod:`labkit.localization`. Every
@@ -51,6 +52,7 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from dataclasses import dataclass
@@ -71,6 +73,7 @@ from labkit.localization import (
     cloud_spread,
     free_cells,
     laser_mount,
+    tempering_power,
 )
 from labkit.scan import ScanGeometry
 from labkit.world import RunLog, World, load_world, occupancy_raster
@@ -1037,6 +1040,9 @@ class MCLTrack:
     compact : ndarray of bool, shape (S,)
         Whether the cloud was compact before the step (:func:`run_mcl`'s ``compact``), so that
         the step took the ``tracking`` settings; all False without them.
+    power : ndarray of float64, shape (S,)
+        The likelihood power of each step that updated (with ``min_ess``, the adaptive one);
+        ``nan`` at the steps that did not update.
     """
 
     t: FloatArray
@@ -1049,6 +1055,7 @@ class MCLTrack:
     w_slow: FloatArray
     w_fast: FloatArray
     compact: NDArray[np.bool_]
+    power: FloatArray
 
     def error(self, truth: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Position error (metres) and absolute heading error (radians) against true poses.
@@ -1088,6 +1095,32 @@ def _carried(pose: FloatArray, odom_then: FloatArray, odom_now: FloatArray) -> F
     )
 
 
+def _tempered(
+    state: MCLState,
+    odom_now: FloatArray,
+    ranges: FloatArray,
+    geometry: ScanGeometry,
+    mount: FloatArray,
+    mcl_map: MCLMap,
+    params: MCLParams,
+    min_ess: float,
+) -> MCLParams:
+    """``params`` with :func:`~labkit.localization.tempering_power` as its power, if it updates.
+
+    The untempered likelihood of the scan at the particles as they are (before the step's
+    motion); ``params`` unchanged when the step will not update (AMCL's ``update_min_*``).
+    """
+    if not _moved_enough(state, odom_now, params):
+        return params
+    whole = dataclasses.replace(params, likelihood_power=1.0)
+    m = mcl_map
+    log_lik = scan_log_likelihood(
+        state.particles, ranges, geometry, mount, m.distance, m.grid, whole
+    )
+    alpha = tempering_power(log_lik, state.weights, min_ess, most=params.likelihood_power)
+    return dataclasses.replace(params, likelihood_power=alpha)
+
+
 def _compact_bounds(compact: object, fn: str) -> tuple[float, float]:
     """``compact`` as two positive finite numbers, or a ``ValueError`` naming it."""
     try:
@@ -1112,6 +1145,7 @@ def run_mcl(
     laser_pose: ArrayLike | None = None,
     tracking: MCLParams | None = None,
     compact: tuple[float, float] = (0.5, 0.3),
+    min_ess: float | None = None,
 ) -> MCLTrack:
     """Run the filter over every scan of a recorded run.
 
@@ -1130,6 +1164,13 @@ def run_mcl(
     until the scans tell them apart) and takes the full likelihood once it has collapsed onto
     one, so that KLD-sampling's particle count falls as the posterior narrows. A cloud split
     between two places is not compact, however tight each part.
+
+    With ``min_ess``, the power of ``params`` is chosen anew at every update that takes them
+    (adaptive tempering): :func:`~labkit.localization.tempering_power` of the scan's
+    likelihood, at most ``params.likelihood_power``, so that the weights keep an effective
+    sample size of ``min_ess * N``. The likelihood is taken at the particles before the step
+    moves them (a stand-in for the moved ones: one more likelihood of the set per update, and
+    :func:`mcl_step` itself is unchanged).
 
     Parameters
     ----------
@@ -1152,6 +1193,9 @@ def run_mcl(
     compact : (float, float), optional
         A cloud is compact below this position spread (metres) and heading spread (radians):
         default 0.5 m and 0.3 rad (17 degrees).
+    min_ess : float, optional
+        In ``(0, 1]``: temper ``params``' steps adaptively to keep this share of the particles
+        effective; default: ``params.likelihood_power`` as it is.
 
     Returns
     -------
@@ -1190,6 +1234,10 @@ def run_mcl(
     if tracking is not None:
         _of_type(tracking, MCLParams, fn, "tracking", "labkit.localization.MCLParams")
     bounds = _compact_bounds(compact, fn)
+    if min_ess is not None and not (
+        isinstance(min_ess, numbers.Real) and not isinstance(min_ess, bool) and 0 < min_ess <= 1
+    ):
+        raise ValueError(f"{fn}: min_ess must be a number in (0, 1] or None, found {min_ess!r}")
     state = MCLState.start(_particles(particles, fn), odometry[0])
     s = log.n_scans
     pose = np.empty((s, 3))
@@ -1200,17 +1248,22 @@ def run_mcl(
     injected = np.zeros(s, dtype=np.int64)
     w_slow, w_fast = np.zeros(s), np.zeros(s)
     tight = np.zeros(s, dtype=bool)
+    power = np.full(s, math.nan)
     estimate = estimate_pose(state.particles, state.weights)
     for i in range(s):  # one step per scan; each step is vectorised over the particles
         if tracking is not None:
             spread = cloud_spread(state.particles, state.weights)
             tight[i] = spread[0] < bounds[0] and spread[1] < bounds[1]
         settings = tracking if tracking is not None and tight[i] else params
+        if min_ess is not None and not tight[i]:
+            scan = (log.scan_ranges[i], log.scan_geometry, mount)
+            settings = _tempered(state, odometry[i], *scan, mcl_map, params, float(min_ess))
         state, info = _mcl_step(
             state, odometry[i], log.scan_ranges[i], log.scan_geometry, mount, mcl_map, settings, rng
         )
         if info.updated:
             estimate = estimate_pose(state.particles, state.weights)
+            power[i] = settings.likelihood_power
         pose[i], count[i] = _carried(estimate, state.odom, odometry[i]), state.n_particles
         updated[i], resampled[i] = info.updated, info.resampled
         p_random[i], injected[i] = info.p_random, info.injected
@@ -1226,6 +1279,7 @@ def run_mcl(
         w_slow,
         w_fast,
         tight,
+        power,
     )
 
 

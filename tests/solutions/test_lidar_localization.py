@@ -15,6 +15,7 @@ One file of some 950 lines: the tests of one reference module, in its order.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from functools import cache
 
@@ -34,6 +35,7 @@ from labkit.localization import (
     free_cells,
     gaussian_poses,
     laser_mount,
+    tempering_power,
 )
 from labkit.mapping import MappingParams
 from labkit.scan import ScanGeometry
@@ -237,6 +239,64 @@ def test_cloud_spread_weights_count_as_copies_and_two_places_are_not_compact():
 def test_cloud_spread_refuses_bad_input(particles, weights, message):
     with pytest.raises(ValueError, match=f"cloud_spread: {message}"):
         cloud_spread(particles, weights)
+
+
+def ess_by_hand(log_lik, weights, alpha):
+    """(sum w p^alpha)^2 / sum (w p^alpha)^2, term by term (shifted by the largest log)."""
+    terms = [math.log(w) + alpha * ll for w, ll in zip(weights, log_lik, strict=True) if w > 0]
+    top = max(terms)
+    linear = [math.exp(t - top) for t in terms]
+    return sum(linear) ** 2 / sum(v * v for v in linear)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_tempering_power_is_the_largest_that_keeps_the_effective_share(seed):
+    """2001 powers, each ESS by hand: the answer is the largest of them that keeps the share."""
+    rng = np.random.default_rng(seed)
+    n = 60
+    log_lik = rng.normal(0.0, rng.uniform(5, 80), n)
+    weights = rng.uniform(0.2, 1.0, n)
+    share = rng.uniform(0.1, 0.6)
+    alpha = tempering_power(log_lik, weights, share)
+    grid = np.linspace(1e-3, 1.0, 2001)
+    kept = [a for a in grid if ess_by_hand(log_lik, weights, a) >= share * n]
+    assert kept, "the test's own draw should leave some power that keeps the share"
+    assert alpha == pytest.approx(max(kept), abs=grid[1] - grid[0])
+    assert ess_by_hand(log_lik, weights, alpha) == pytest.approx(share * n, rel=1e-3)
+
+
+def test_tempering_power_takes_a_flat_scan_whole_and_stops_at_its_bounds():
+    n = 200
+    assert tempering_power(np.zeros(n), np.ones(n), 0.9) == 1.0
+    assert tempering_power(np.zeros(n), np.ones(n), 0.9, most=0.25) == 0.25
+    spike = np.r_[0.0, np.full(n - 1, -1e6)]  # even the least power leaves one particle
+    assert tempering_power(spike, np.ones(n), 0.5, least=0.01) == 0.01
+    uneven = np.r_[np.ones(10), np.full(n - 10, 1e-9)]  # the prior itself has ESS ~ 10
+    assert tempering_power(np.zeros(n), uneven, 0.5) == 1e-3
+    with_minus_inf = np.r_[0.0, -np.inf, np.zeros(n - 2)]
+    assert tempering_power(with_minus_inf, np.ones(n), 0.5) == 1.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"log_likelihood": np.zeros((2, 2))}, "log_likelihood must be a non-empty 1-d"),
+        ({"log_likelihood": [0.0, math.nan, 0.0]}, "log_likelihood must be a non-empty 1-d"),
+        ({"log_likelihood": [0.0, math.inf, 0.0]}, "log_likelihood must be a non-empty 1-d"),
+        ({"log_likelihood": [-math.inf] * 3}, "log_likelihood is -inf for every particle"),
+        ({"weights": [1.0, 1.0]}, "weights must be 3 finite numbers"),
+        ({"weights": [1.0, -1.0, 1.0]}, "weights must be 3 finite numbers"),
+        ({"min_ess": 0.0}, "min_ess must be a number in"),
+        ({"min_ess": 1.5}, "min_ess must be a number in"),
+        ({"min_ess": True}, "min_ess must be a number in"),
+        ({"most": 0.0}, "most must be a number in"),
+        ({"least": 0.5, "most": 0.2}, "least must be <= most"),
+    ],
+)
+def test_tempering_power_refuses_bad_input(kwargs, message):
+    args = {"log_likelihood": [0.0, -1.0, -2.0], "weights": [1.0, 1.0, 1.0], "min_ess": 0.5}
+    with pytest.raises(ValueError, match=f"tempering_power: {message}"):
+        tempering_power(**{**args, **kwargs})
 
 
 # --------------------------------------------------------------------------------------------
@@ -723,27 +783,30 @@ TRACKING = MCLParams(max_beams=60, kld=True)
 def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(name):
     """Uniform over the free cells, at most 5000 particles: within 0.3 m and 10 degrees by 15 s.
 
-    Converged means within the bounds at every scan from then to the end of the run. Tempered
-    while the cloud is spread: with the full likelihood of 60 beams, the first resampling keeps
-    the few particles that happen to fit best, often not near the robot (seeds 0-9: 9, 6 and 3
-    of 10 runs converge in the lab room, the office and the warehouse, whose shelving is
-    symmetric under a half turn); with power 0.05, seeds 0-19: 20, 20 and 16 of 20, in 1.5 to
-    9 s (the warehouse's other four commit to the half-turn twin and stay there). In the two
-    identical rooms the filter must wait for the crate that tells them apart (seen at 10.5 s):
-    seeds 0-19, 10 runs converge after it and by 15 s (11.0 to 14.6 s), 4 just later (15.1 to
-    16.0 s), 2 never; 4 pick a room before the crate (2.7 to 10.0 s, the right one by luck),
-    which this test counts as failures.
+    Converged means within the bounds at every scan from then to the end of the run; in the two
+    identical rooms, not before the crate that tells them apart is in view (10.5 s).
 
-    Once the cloud is compact (:func:`labkit.localization.cloud_spread` below 0.5 m and 0.3
-    rad) the filter takes the full likelihood: KLD's count is below 1000 within 5 s of
-    convergence in all 66 runs of seeds 0-19 that converge by the rules above (500 to 756
-    particles); tempered to the end, the converged clouds keep 1238 to 2676.
+    Tempered while the cloud is spread, adaptively (``min_ess=0.3``: at each update the largest
+    power that keeps 30 % of the particles effective, :func:`labkit.localization
+    .tempering_power`; median 0.04, the floor 0.001 where the weights had already lost 70 %),
+    and untempered once the cloud is compact (:func:`labkit.localization.cloud_spread` below
+    0.5 m and 0.3 rad), so that KLD shrinks the set. Seeds 0-39 converge by these rules in 40,
+    40, 35 and 36 of 40 runs (lab room 3.4-4.4 s, office 3.3-6.9 s, warehouse 4.0-12.0 s, two
+    rooms 11.0-14.6 s); the warehouse's other five commit to the twin pose of its shelving
+    (symmetric under a half turn) and stay there; in the two rooms three pick the right room
+    before the crate (by luck) and one never converges. KLD's count is below 1000 within 5 s
+    of convergence in 150 of those 151 runs (one warehouse run: 2611).
+
+    Against a fixed power 0.05 (same rules, seeds 0-39): 40, 40, 32 and 16 of 40 (two rooms:
+    8 picked a room before the crate, 9 converged after 15 s). Untempered, the first resampling
+    keeps the few particles that happen to fit best, often not near the robot (seeds 0-9: 9, 6
+    and 3 of 10 in the lab room, the office and the warehouse).
     """
     log = shipped(name)
     m = shipped_map(log.source[4:])
     rng = np.random.default_rng(0)
     lost = sample_free_poses(5000, m.free, m.grid, rng)
-    track = run_mcl(log, m, lost, GLOBAL, rng, tracking=TRACKING)
+    track = run_mcl(log, m, lost, TRACKING, rng, tracking=TRACKING, min_ess=0.3)
     t = converged_at(track, log.scan_pose)
     assert t is not None and t - log.scan_t[0] <= 15.0
     assert track.n_particles.max() <= 5000 and track.n_particles[0] > 4000
@@ -772,9 +835,31 @@ def test_the_tracking_settings_only_replace_the_settings_of_compact_steps():
         ({"tracking": "amcl"}, "tracking must be"),
         ({"compact": 0.5}, "compact must be two numbers"),
         ({"compact": (0.5, 0.0)}, "compact must be two numbers > 0"),
+        ({"min_ess": 0.0}, "min_ess must be a number in"),
+        ({"min_ess": "0.3"}, "min_ess must be a number in"),
     ]:
         with pytest.raises(ValueError, match=f"run_mcl: {message}"):
             run_mcl(log, m, start, GLOBAL, np.random.default_rng(4), **bad)
+
+
+def test_adaptive_tempering_keeps_the_share_or_takes_the_scan_whole():
+    """min_ess: each update's power in [1e-3, most]; never binding, the plain run itself."""
+    log = shipped("lab_room_lidar")
+    m = shipped_map("lab_room")
+    lost = sample_free_poses(3000, m.free, m.grid, np.random.default_rng(5))
+    plain = run_mcl(log, m, lost, TRACKING, np.random.default_rng(6))
+    loose = run_mcl(log, m, lost, TRACKING, np.random.default_rng(6), min_ess=1e-12)
+    assert np.array_equal(loose.pose, plain.pose)
+    assert np.all(loose.power[loose.updated] == 1.0) and np.isnan(loose.power[~loose.updated]).all()
+    capped = dataclasses.replace(TRACKING, likelihood_power=0.2)
+    adaptive = run_mcl(log, m, lost, capped, np.random.default_rng(6), min_ess=0.3)
+    used = adaptive.power[adaptive.updated]
+    assert np.all((used >= 1e-3) & (used <= 0.2))
+    assert adaptive.updated[0] and used[0] < 0.2  # the first scan is forced and is tempered
+    first = scan_log_likelihood(lost, log.scan_ranges[0], log.scan_geometry, laser_mount(log),
+                                m.distance, m.grid, TRACKING)  # fmt: skip
+    assert ess_by_hand(first, np.ones(3000), used[0]) == pytest.approx(900, rel=1e-3)
+    assert np.isnan(adaptive.power[~adaptive.updated]).all()
 
 
 def test_kld_drops_below_1000_particles_within_5_s_of_convergence():
