@@ -744,13 +744,17 @@ def test_step_refuses_bad_input():
 # --------------------------------------------------------------------------------------------
 
 
-def converged_at(track, truth, pos=0.3, yaw=10 * DEG):
-    """The first time from which every later estimate is within ``pos`` and ``yaw``, or None."""
+def converged_at(track, truth, pos=0.3, yaw=10 * DEG, before=math.inf):
+    """The first time from which every later estimate is within ``pos`` and ``yaw``, or None.
+
+    Only the scans before ``before`` (seconds, the log's clock) are judged.
+    """
     e_pos, e_yaw = track.error(truth)
-    bad = np.flatnonzero((e_pos >= pos) | (e_yaw >= yaw))
+    judged = int(np.sum(track.t < before))
+    bad = np.flatnonzero(((e_pos >= pos) | (e_yaw >= yaw))[:judged])
     if bad.size == 0:
         return float(track.t[0])
-    return None if bad[-1] == len(track.t) - 1 else float(track.t[bad[-1] + 1])
+    return None if bad[-1] == judged - 1 else float(track.t[bad[-1] + 1])
 
 
 @pytest.mark.parametrize("name", ["office_lidar", "warehouse_lidar"])
@@ -777,13 +781,23 @@ TRACKING = MCLParams(max_beams=60, kld=True)
 """Once the cloud is compact: AMCL's full likelihood of 60 beams, KLD."""
 
 
-@pytest.mark.parametrize(
-    "name", ["lab_room_lidar", "office_lidar", "warehouse_lidar", "two_rooms_lidar"]
-)
+LIDAR_RUNS = sorted(p.stem for p in LOGS_DIR.glob("*_lidar.npz"))
+"""Every shipped lidar run (a new one is tested without anyone listing it)."""
+
+
+def test_the_shipped_lidar_runs_are_the_five_known():
+    assert LIDAR_RUNS == [
+        "lab_room_lidar", "office_kidnap_lidar", "office_lidar", "two_rooms_lidar",
+        "warehouse_lidar",
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", LIDAR_RUNS)
 def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(name):
     """Uniform over the free cells, at most 5000 particles: within 0.3 m and 10 degrees by 15 s.
 
-    Converged means within the bounds at every scan from then to the end of the run; in the two
+    Converged means within the bounds at every scan from then to the end of the run (in the
+    kidnap run, to the kidnapping at 15 s: what follows is the kidnap test's); in the two
     identical rooms, not before the crate that tells them apart is in view (10.5 s).
 
     Tempered while the cloud is spread, adaptively (``min_ess=0.3``: at each update the largest
@@ -795,7 +809,8 @@ def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(
     rooms 11.0-14.6 s); the warehouse's other five commit to the twin pose of its shelving
     (symmetric under a half turn) and stay there; in the two rooms three pick the right room
     before the crate (by luck) and one never converges. KLD's count is below 1000 within 5 s
-    of convergence in 150 of those 151 runs (one warehouse run: 2611).
+    of convergence in 150 of those 151 runs (one warehouse run: 2611). The kidnap run's first
+    15 s: 10 of 10 (seeds 0-9, 3.7 to 6.9 s).
 
     Against a fixed power 0.05 (same rules, seeds 0-39): 40, 40, 32 and 16 of 40 (two rooms:
     8 picked a room before the crate, 9 converged after 15 s). Untempered, the first resampling
@@ -807,7 +822,8 @@ def test_global_localization_converges_within_15_s_and_kld_then_shrinks_the_set(
     rng = np.random.default_rng(0)
     lost = sample_free_poses(5000, m.free, m.grid, rng)
     track = run_mcl(log, m, lost, TRACKING, rng, tracking=TRACKING, min_ess=0.3)
-    t = converged_at(track, log.scan_pose)
+    kidnaps = log.metadata.get("kidnaps", [])
+    t = converged_at(track, log.scan_pose, before=kidnaps[0]["t"] if kidnaps else math.inf)
     assert t is not None and t - log.scan_t[0] <= 15.0
     assert track.n_particles.max() <= 5000 and track.n_particles[0] > 4000
     notes = log.metadata.get("notes", {})
