@@ -923,40 +923,12 @@ def kidnapped(log: RunLog, t_kidnap: float, t_land: float) -> tuple[RunLog, floa
     return spliced, float(t[i])
 
 
-def test_augmented_mcl_recovers_from_a_kidnapping_and_plain_mcl_does_not():
-    """Lab room: carried at 15 s to where the robot was at 35 s (2.4 m away, facing back).
+def recovered_within_15_s(log: RunLog, m: MCLMap, t_kidnap: float) -> dict[bool, bool]:
+    """Whether plain and augmented MCL are back for good within 15 s of the kidnapping.
 
-    Plain and augmented MCL, same seed, both tracking before; only augmented MCL is within 0.3 m
-    and 10 degrees again within 15 s and stays so (seeds 0-9: augmented 10 of 10, in 2.0 to
-    5.8 s; plain 0 of 10; the same kidnapping in the office, 15 s to 45 s: augmented 3 of 10).
+    Both from the known start, same seed, and tracking until the kidnapping (asserted); back
+    means within 0.3 m and 10 degrees at every scan from then on.
     """
-    log, t_kidnap = kidnapped(shipped("lab_room_lidar"), 15.0, 35.0)
-    jump = np.hypot(*(log.scan_pose[log.scan_t >= t_kidnap][0, :2] - log.scan_pose[149, :2]))
-    assert jump > 2.0
-    m = shipped_map("lab_room")
-    recovered = {}
-    for augmented in (False, True):
-        rng = np.random.default_rng(0)
-        start = gaussian_poses(log.scan_pose[0], (0.3, 0.3, 0.2), 2000, rng)
-        params = MCLParams(max_beams=60, kld=True, augmented=augmented)
-        track = run_mcl(log, m, start, params, rng)
-        before = (track.t > 2.0) & (track.t < t_kidnap)
-        e_pos, _ = track.error(log.scan_pose)
-        assert e_pos[before].max() < 0.3
-        t = converged_at(track, log.scan_pose)
-        recovered[augmented] = t is not None and t - t_kidnap <= 15.0
-    assert recovered == {False: False, True: True}
-
-
-def test_augmented_mcl_recovers_on_the_shipped_kidnap_run():
-    """office_kidnap_lidar: carried at 15 s from the south-west room to the north-east one.
-
-    Seeds 0-9: augmented MCL back within 0.3 m and 10 degrees (and staying so) within 15 s in
-    7 of 10 runs (5.0 to 12.0 s; the others at 16.3 s, 18.1 s and never), plain MCL in none.
-    """
-    log = shipped("office_kidnap_lidar")
-    t_kidnap = log.metadata["kidnaps"][0]["t"]
-    m = shipped_map("office")
     recovered = {}
     for augmented in (False, True):
         rng = np.random.default_rng(0)
@@ -967,7 +939,34 @@ def test_augmented_mcl_recovers_on_the_shipped_kidnap_run():
         assert e_pos[(track.t > 2.0) & (track.t < t_kidnap)].max() < 0.3
         t = converged_at(track, log.scan_pose)
         recovered[augmented] = t is not None and t - t_kidnap <= 15.0
-    assert recovered == {False: False, True: True}
+    return recovered
+
+
+def test_augmented_mcl_recovers_from_a_kidnapping_and_plain_mcl_does_not():
+    """Lab room: carried at 15 s to where the robot was at 35 s (2.4 m away, facing back).
+
+    Plain and augmented MCL, same seed, both tracking before; only augmented MCL is within 0.3 m
+    and 10 degrees again within 15 s and stays so (seeds 0-9: augmented 10 of 10, in 2.0 to
+    5.8 s; plain 0 of 10; the same kidnapping in the office, 15 s to 45 s: augmented 3 of 10).
+    """
+    log, t_kidnap = kidnapped(shipped("lab_room_lidar"), 15.0, 35.0)
+    jump = np.hypot(*(log.scan_pose[log.scan_t >= t_kidnap][0, :2] - log.scan_pose[149, :2]))
+    assert jump > 2.0
+    assert recovered_within_15_s(log, shipped_map("lab_room"), t_kidnap) == {
+        False: False,
+        True: True,
+    }
+
+
+def test_augmented_mcl_recovers_on_the_shipped_kidnap_run():
+    """office_kidnap_lidar: carried at 15 s from the south-west room to the north-east one.
+
+    Seeds 0-9: augmented MCL back within 0.3 m and 10 degrees (and staying so) within 15 s in
+    7 of 10 runs (5.0 to 12.0 s; the others at 16.3 s, 18.1 s and never), plain MCL in none.
+    """
+    log = shipped("office_kidnap_lidar")
+    t_kidnap = log.metadata["kidnaps"][0]["t"]
+    assert recovered_within_15_s(log, shipped_map("office"), t_kidnap) == {False: False, True: True}
 
 
 def test_tracking_with_a_mounted_laser_needs_its_offset():
