@@ -15,6 +15,10 @@ right (full marks), which earn nothing (stubs, crashes) and which are wrong (few
 marks). ``tests/autograder/test_example_class.py`` grades the class and compares with it.
 Mostly notebooks 00-02 (fast), two students with 03/04, three with 05 (one right, two with
 the typical mistakes of its scan model and of KLD's bin count).
+
+One file of some 560 lines, over the kit's 500: three fifths of it are the class itself, the
+students' wrong answers as source text and :data:`DESIGN`, which read best next to each other;
+the builder is the last hundred lines.
 """
 
 from __future__ import annotations
