@@ -649,6 +649,16 @@ def gaussian_poses(pose: ArrayLike, std: ArrayLike, n: int, rng: np.random.Gener
     return out
 
 
+def _floats(value: ArrayLike, fn: str, name: str) -> FloatArray:
+    """``value`` as a float64 array, or a ``ValueError`` naming the argument."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{fn}: {name} must be an array of numbers, found {type(value).__name__}"
+        ) from None
+
+
 def cloud_spread(particles: ArrayLike, weights: ArrayLike) -> tuple[float, float]:
     """How widely a weighted particle set is spread: in position and in heading.
 
@@ -657,8 +667,9 @@ def cloud_spread(particles: ArrayLike, weights: ArrayLike) -> tuple[float, float
     ``sqrt(-2 ln R)`` of their yaws, where ``R`` is the length of the weighted mean of the unit
     vectors ``(cos theta, sin theta)`` (0 when every particle has the same heading, infinite when
     the headings cancel out). A filter whose cloud has collapsed onto one place has both small;
-    a cloud split between two places, however compact each part, has a position spread of half
-    their distance or more.
+    a cloud split between two tight clusters ``D`` apart, with shares ``s`` and ``1 - s`` of
+    the weight, has a position spread of ``D sqrt(s (1 - s))``: half their distance when they
+    share it equally, little when one of them is faint.
 
     Parameters
     ----------
@@ -688,8 +699,8 @@ def cloud_spread(particles: ArrayLike, weights: ArrayLike) -> tuple[float, float
     (1.0, 0.0)
     """
     fn = "cloud_spread"
-    p = np.asarray(particles, dtype=np.float64)
-    w = np.asarray(weights, dtype=np.float64)
+    p = _floats(particles, fn, "particles")
+    w = _floats(weights, fn, "weights")
     if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] == 0 or not np.isfinite(p).all():
         raise ValueError(
             f"{fn}: particles must be a non-empty (N, 3) array of finite poses, found shape "
@@ -766,8 +777,8 @@ def tempering_power(
     (0.05, 0.0822, 50.0)
     """
     fn = "tempering_power"
-    ll = np.asarray(log_likelihood, dtype=np.float64)
-    w = np.asarray(weights, dtype=np.float64)
+    ll = _floats(log_likelihood, fn, "log_likelihood")
+    w = _floats(weights, fn, "weights")
     if ll.ndim != 1 or ll.size == 0 or np.isnan(ll).any() or (ll == np.inf).any():
         raise ValueError(
             f"{fn}: log_likelihood must be a non-empty 1-d array without NaN or +inf, found "

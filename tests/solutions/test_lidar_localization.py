@@ -221,6 +221,8 @@ def test_cloud_spread_weights_count_as_copies_and_two_places_are_not_compact():
     twin = cluster + np.array([6.0, 0.0, 0.0])
     position, heading = cloud_spread(np.r_[cluster, twin], np.ones(1000))
     assert position == pytest.approx(3.0, abs=0.01) and heading < 0.02
+    faint = np.r_[np.full(500, 0.99), np.full(500, 0.01)]  # D sqrt(s (1 - s)), s = 0.99
+    assert cloud_spread(np.r_[cluster, twin], faint)[0] == pytest.approx(0.597, abs=0.01)
     opposite = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi]])
     assert cloud_spread(opposite, [1.0, 1.0])[1] > 5.0  # headings that cancel out
 
@@ -234,6 +236,8 @@ def test_cloud_spread_weights_count_as_copies_and_two_places_are_not_compact():
         (np.zeros((2, 3)), np.ones(3), "weights must be 2 finite numbers"),
         (np.zeros((2, 3)), [1.0, -1.0], "weights must be 2 finite numbers"),
         (np.zeros((2, 3)), [0.0, 0.0], "weights must be 2 finite numbers"),
+        ([["a", "b", "c"]], [1.0], "particles must be an array of numbers"),
+        (np.zeros((2, 3)), {"w": 1}, "weights must be an array of numbers"),
     ],
 )
 def test_cloud_spread_refuses_bad_input(particles, weights, message):
@@ -284,6 +288,7 @@ def test_tempering_power_takes_a_flat_scan_whole_and_stops_at_its_bounds():
         ({"log_likelihood": [0.0, math.nan, 0.0]}, "log_likelihood must be a non-empty 1-d"),
         ({"log_likelihood": [0.0, math.inf, 0.0]}, "log_likelihood must be a non-empty 1-d"),
         ({"log_likelihood": [-math.inf] * 3}, "log_likelihood is -inf for every particle"),
+        ({"log_likelihood": "abc"}, "log_likelihood must be an array of numbers"),
         ({"weights": [1.0, 1.0]}, "weights must be 3 finite numbers"),
         ({"weights": [1.0, -1.0, 1.0]}, "weights must be 3 finite numbers"),
         ({"min_ess": 0.0}, "min_ess must be a number in"),
