@@ -3,8 +3,10 @@
 A lecturer's demo of lidar Monte Carlo localization as AMCL does it, on a recorded run: start
 the filter uniform over the free cells of the map (or at the known start), play the run and
 watch the cloud narrow down (on ``two_rooms_lidar`` it stays in two clusters, one per room,
-until the crate by the door comes into view at 10.5 s), switch between plain and augmented MCL
-and between a fixed and a KLD particle count, and press "kidnap": the robot is carried to
+until the crate by the door comes into view at 10.5 s; the likelihood is tempered while the
+cloud is spread and taken whole once it is compact, so that KLD's count falls from thousands to
+hundreds), switch between plain and augmented MCL and between a fixed and a KLD particle count,
+and press "kidnap": the robot is carried to
 another place of the run, at least 2 m away, without telling the filter
 (:mod:`labkit.demos.kidnap`: the scans jump, the odometry does not).
 

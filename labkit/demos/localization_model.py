@@ -12,7 +12,10 @@ time, as far as it is asked to:
   rng)`` (``start="global"``: uniform over the free cells) or ``gaussian_poses(truth[0],
   START_STD, n, rng)`` (``start="known"``); ``state = MCLState.start(particles, odometry[0])``;
 * for each played scan ``i``: ``state = step(state, odometry[i], ranges[i], geometry,
-  laser_mount(log), map, params, rng)``;
+  laser_mount(log), map, params, rng)``, with ``params.likelihood_power`` raised to 1 while the
+  cloud is compact (:data:`COMPACT`): tempering keeps several places alive while the cloud is
+  spread over them; once it has collapsed onto one, the full likelihood lets KLD-sampling
+  shrink the set (what :func:`solutions.lidar_localization.run_mcl` does with ``tracking``);
 * when ``step`` returns a new state (an update), the estimate is ``estimate(particles,
   weights)``; between updates it follows the odometry
   (:func:`~labkit.demos.kidnap.follow_odometry`, as AMCL's ``map -> odom`` transform does).
@@ -32,6 +35,7 @@ Examples
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import math
 from collections.abc import Callable, Hashable, Mapping
@@ -44,7 +48,14 @@ from numpy.typing import ArrayLike, NDArray
 from labkit.angles import normalize_angle
 from labkit.demos.kidnap import Kidnap, PlayedRun, follow_odometry
 from labkit.demos.localization_view import draw_filter, draw_map
-from labkit.localization import MCLMap, MCLParams, MCLState, gaussian_poses, laser_mount
+from labkit.localization import (
+    MCLMap,
+    MCLParams,
+    MCLState,
+    cloud_spread,
+    gaussian_poses,
+    laser_mount,
+)
 from labkit.world.log import RunLog
 
 if TYPE_CHECKING:
@@ -52,6 +63,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHECKPOINT",
+    "COMPACT",
     "DEFAULT_PARAMS",
     "START_STD",
     "GlobalLocalization",
@@ -70,8 +82,13 @@ stays so low that a kidnap's drop of ``w_fast`` does not reach it (measured on
 the whole run, which the demo's ``w_fast / w_slow`` axis shows."""
 
 DEFAULT_PARAMS: Final = MCLParams(max_beams=60, likelihood_power=0.05, kld=True)
-"""Nav2's 60 beams, KLD from 5000 particles, the likelihood tempered (power 0.05): with the full
-likelihood of 60 beams, the first resampling keeps the few particles that fit best by chance."""
+"""Nav2's 60 beams, KLD from 5000 particles, the likelihood tempered (power 0.05) while the cloud
+is spread: with the full likelihood of 60 beams, the first resampling keeps the few particles
+that fit best by chance. Once the cloud is compact (:data:`COMPACT`) the steps take power 1."""
+
+COMPACT: Final = (0.5, 0.3)
+"""A cloud is compact below this spread: metres in position, radians in heading
+(:func:`~labkit.localization.cloud_spread`)."""
 
 CHECKPOINT: Final = 25
 """The full filter state is kept every this many played scans (and at the last one)."""
@@ -278,11 +295,21 @@ class GlobalLocalization:
         self._first = self._state = MCLState.start(particles, self.played.odometry[0])
         self._fix = self._fixed(self._first)
 
+    def _settings_for(self, state: MCLState) -> MCLParams:
+        """The settings of a step from ``state``: untempered while its cloud is compact."""
+        params = self._params
+        if params.likelihood_power < 1.0:
+            position, heading = cloud_spread(state.particles, state.weights)
+            if position < COMPACT[0] and heading < COMPACT[1]:
+                return dataclasses.replace(params, likelihood_power=1.0)
+        return params
+
     def _step(self, state: MCLState, i: int, rng: np.random.Generator) -> MCLState | None:
         run = self.played
+        params = self._settings_for(state)
         new = self._attempt(
             self.step, state, run.odometry[i].copy(), self.log.scan_ranges[run.schedule[i]],
-            self.log.scan_geometry, self.mount.copy(), self.map, self._params, rng,
+            self.log.scan_geometry, self.mount.copy(), self.map, params, rng,
         )  # fmt: skip
         if new is not None and not isinstance(new, MCLState):
             name = getattr(self.step, "__name__", "step")

@@ -42,6 +42,8 @@ from solutions import particle_filter as pf
 
 DEG = math.pi / 180
 FNS = (ll.mcl_step, ll.sample_free_poses, pf.estimate_pose)
+UNTEMPERED = dataclasses.replace(DEFAULT_PARAMS, likelihood_power=1.0)
+"""What the demo's steps take once the cloud is compact (the reference driver's ``tracking``)."""
 
 
 @cache
@@ -80,7 +82,7 @@ def test_the_run_is_the_reference_drivers_run_on_the_same_seed() -> None:
     h = demo.history()
     rng = np.random.default_rng(3)
     start = ll.sample_free_poses(3000, m.free, m.grid, rng)
-    track = ll.run_mcl(log, m, start, DEFAULT_PARAMS, rng)
+    track = ll.run_mcl(log, m, start, DEFAULT_PARAMS, rng, tracking=UNTEMPERED)
     np.testing.assert_array_equal(h.n_particles, track.n_particles)
     np.testing.assert_array_equal(h.w_slow, track.w_slow)
     np.testing.assert_array_equal(h.w_fast, track.w_fast)
@@ -113,6 +115,10 @@ def test_two_rooms_stay_bimodal_until_the_crate_then_the_cloud_is_on_the_robot()
     j = int(np.searchsorted(h.t, 16.0))
     assert near(j, h.truth[j, :2], 0.5) > 0.9
     assert h.n_particles.max() <= 5000
+    # converged, the steps take the full likelihood and KLD shrinks the set (tempered to the
+    # end it kept 1500-4000)
+    soon = (h.t >= h.t[0] + after) & (h.t <= h.t[0] + after + 5.0)
+    assert h.n_particles[soon].min() < 1000
 
 
 def test_a_step_far_back_is_run_again_from_a_checkpoint_to_the_same_state() -> None:
@@ -174,7 +180,7 @@ def test_a_kidnap_moves_the_truth_not_the_odometry_and_the_filter_is_not_told() 
     np.testing.assert_allclose(run.t, spliced.scan_t, atol=1e-9)
     rng = np.random.default_rng(0)
     start = gaussian_poses(log.scan_pose[0], (0.3, 0.3, 0.2), 2000, rng)
-    track = ll.run_mcl(spliced, m, start, DEFAULT_PARAMS, rng)
+    track = ll.run_mcl(spliced, m, start, DEFAULT_PARAMS, rng, tracking=UNTEMPERED)
     np.testing.assert_array_equal(h.n_particles, track.n_particles)
     np.testing.assert_allclose(h.pose, track.pose, atol=1e-6)
 
