@@ -28,8 +28,11 @@ Why one file of this length: :mod:`autograder.solve` writes each exercise of the
 notebook from this module's own source, the function with the module-level helpers it uses;
 helpers imported from other ``solutions`` modules are replaced by the notebook's carry-over
 cells (``sample_motion_odometry``, ``low_variance_resample``, ``estimate_pose``). So the
-exercises and their private helpers stay together here; the whole-run driver
-(:func:`run_mcl`, :class:`MCLTrack`, the map builders) is at the end and is not an exercise.
+exercises and their private helpers stay together here. The whole-run driver (:func:`run_mcl`,
+:class:`MCLTrack`, the map builders, some 370 lines at the end) is not an exercise; it stays
+because it is what imports ``estimate_pose``, and the hidden-test wrappers
+(``tests/autograder/test_hidden_05.py``) read notebook 05's carry-over functions from this
+module's imports: moving it out means listing them there instead.
 
 Examples
 --------
@@ -64,14 +67,15 @@ from scipy import ndimage, stats
 
 from labkit.grid import GridSpec
 from labkit.localization import (
+    COMPACT_SPREAD,
     OCCUPIED_THRESH,
     MCLMap,
     MCLParams,
     MCLState,
     as_occupancy,
     beam_indices,
-    cloud_spread,
     free_cells,
+    is_compact,
     laser_mount,
     tempering_power,
 )
@@ -1144,7 +1148,7 @@ def run_mcl(
     odom: ArrayLike | None = None,
     laser_pose: ArrayLike | None = None,
     tracking: MCLParams | None = None,
-    compact: tuple[float, float] = (0.5, 0.3),
+    compact: tuple[float, float] = COMPACT_SPREAD,
     min_ess: float | None = None,
 ) -> MCLTrack:
     """Run the filter over every scan of a recorded run.
@@ -1157,8 +1161,8 @@ def run_mcl(
     kidnapping. The ground truth is not used; a kidnapped robot (the true pose jumps while the
     odometry goes on) needs nothing special.
 
-    With ``tracking`` settings, a step whose cloud is *compact* (its
-    :func:`~labkit.localization.cloud_spread` below ``compact`` in both position and heading)
+    With ``tracking`` settings, a step whose cloud is *compact*
+    (:func:`~labkit.localization.is_compact` with ``compact`` as its bounds)
     takes them instead of ``params``: global localization tempers its likelihood while the
     cloud is spread over several places (``params.likelihood_power < 1`` keeps them all alive
     until the scans tell them apart) and takes the full likelihood once it has collapsed onto
@@ -1191,8 +1195,9 @@ def run_mcl(
     tracking : labkit.localization.MCLParams, optional
         The settings of the steps that start from a compact cloud; default: ``params`` always.
     compact : (float, float), optional
-        A cloud is compact below this position spread (metres) and heading spread (radians):
-        default 0.5 m and 0.3 rad (17 degrees).
+        A cloud is compact below this position spread (metres) and heading spread (radians)
+        (:func:`labkit.localization.is_compact`); default
+        :data:`~labkit.localization.COMPACT_SPREAD`, 0.5 m and 0.3 rad (17 degrees).
     min_ess : float, optional
         In ``(0, 1]``: temper ``params``' steps adaptively to keep this share of the particles
         effective; default: ``params.likelihood_power`` as it is.
@@ -1252,8 +1257,7 @@ def run_mcl(
     estimate = estimate_pose(state.particles, state.weights)
     for i in range(s):  # one step per scan; each step is vectorised over the particles
         if tracking is not None:
-            spread = cloud_spread(state.particles, state.weights)
-            tight[i] = spread[0] < bounds[0] and spread[1] < bounds[1]
+            tight[i] = is_compact(state.particles, state.weights, bounds)
         settings = tracking if tracking is not None and tight[i] else params
         if min_ess is not None and not tight[i]:
             scan = (log.scan_ranges[i], log.scan_geometry, mount)

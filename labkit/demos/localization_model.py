@@ -13,9 +13,10 @@ time, as far as it is asked to:
   START_STD, n, rng)`` (``start="known"``); ``state = MCLState.start(particles, odometry[0])``;
 * for each played scan ``i``: ``state = step(state, odometry[i], ranges[i], geometry,
   laser_mount(log), map, params, rng)``, with ``params.likelihood_power`` raised to 1 while the
-  cloud is compact (:data:`COMPACT`): tempering keeps several places alive while the cloud is
-  spread over them; once it has collapsed onto one, the full likelihood lets KLD-sampling
-  shrink the set (what :func:`solutions.lidar_localization.run_mcl` does with ``tracking``);
+  cloud is compact (:func:`~labkit.localization.is_compact`): tempering keeps several places
+  alive while the cloud is spread over them; once it has collapsed onto one, the full
+  likelihood lets KLD-sampling shrink the set (what
+  :func:`solutions.lidar_localization.run_mcl` does with ``tracking``);
 * when ``step`` returns a new state (an update), the estimate is ``estimate(particles,
   weights)``; between updates it follows the odometry
   (:func:`~labkit.demos.kidnap.follow_odometry`, as AMCL's ``map -> odom`` transform does).
@@ -52,8 +53,8 @@ from labkit.localization import (
     MCLMap,
     MCLParams,
     MCLState,
-    cloud_spread,
     gaussian_poses,
+    is_compact,
     laser_mount,
 )
 from labkit.world.log import RunLog
@@ -63,7 +64,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHECKPOINT",
-    "COMPACT",
     "DEFAULT_PARAMS",
     "START_STD",
     "GlobalLocalization",
@@ -84,11 +84,8 @@ the whole run, which the demo's ``w_fast / w_slow`` axis shows."""
 DEFAULT_PARAMS: Final = MCLParams(max_beams=60, likelihood_power=0.05, kld=True)
 """Nav2's 60 beams, KLD from 5000 particles, the likelihood tempered (power 0.05) while the cloud
 is spread: with the full likelihood of 60 beams, the first resampling keeps the few particles
-that fit best by chance. Once the cloud is compact (:data:`COMPACT`) the steps take power 1."""
-
-COMPACT: Final = (0.5, 0.3)
-"""A cloud is compact below this spread: metres in position, radians in heading
-(:func:`~labkit.localization.cloud_spread`)."""
+that fit best by chance. Once the cloud is compact (:func:`~labkit.localization.is_compact`)
+the steps take power 1."""
 
 CHECKPOINT: Final = 25
 """The full filter state is kept every this many played scans (and at the last one)."""
@@ -298,10 +295,8 @@ class GlobalLocalization:
     def _settings_for(self, state: MCLState) -> MCLParams:
         """The settings of a step from ``state``: untempered while its cloud is compact."""
         params = self._params
-        if params.likelihood_power < 1.0:
-            position, heading = cloud_spread(state.particles, state.weights)
-            if position < COMPACT[0] and heading < COMPACT[1]:
-                return dataclasses.replace(params, likelihood_power=1.0)
+        if params.likelihood_power < 1.0 and is_compact(state.particles, state.weights):
+            return dataclasses.replace(params, likelihood_power=1.0)
         return params
 
     def _step(self, state: MCLState, i: int, rng: np.random.Generator) -> MCLState | None:

@@ -34,6 +34,7 @@ from labkit.localization import (
     cloud_spread,
     free_cells,
     gaussian_poses,
+    is_compact,
     laser_mount,
     tempering_power,
 )
@@ -225,6 +226,17 @@ def test_cloud_spread_weights_count_as_copies_and_two_places_are_not_compact():
     assert cloud_spread(np.r_[cluster, twin], faint)[0] == pytest.approx(0.597, abs=0.01)
     opposite = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi]])
     assert cloud_spread(opposite, [1.0, 1.0])[1] > 5.0  # headings that cancel out
+
+
+def test_is_compact_is_both_spreads_below_their_bounds():
+    """Clouds built to a known spread: sigma sqrt(2) in position, sigma in heading."""
+    rng = np.random.default_rng(13)
+    n = 40_000
+    for sigma_xy, sigma_yaw, compact in [(0.2, 0.1, True), (0.5, 0.1, False), (0.2, 0.5, False)]:
+        p = gaussian_poses([1.0, 1.0, 0.0], [sigma_xy, sigma_xy, sigma_yaw], n, rng)
+        assert is_compact(p, np.ones(n)) is compact  # 0.28 / 0.71 m against 0.5; 0.1 / 0.5 rad
+    two = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])  # spread 0.5 m exactly: not below it
+    assert not is_compact(two, [1.0, 1.0]) and is_compact(two, [1.0, 1.0], (0.51, 0.3))
 
 
 @pytest.mark.parametrize(
